@@ -1,0 +1,1 @@
+"""Benchmarks behind `agileflight bench ...`; each module has `run(args) -> list[dict]`."""

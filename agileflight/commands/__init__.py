@@ -1,0 +1,1 @@
+"""Command groups of the `agileflight` CLI; each module has `register(subparsers)`."""
