@@ -57,7 +57,7 @@ class Gates:
 
 @dataclass
 class GateGeometry:
-    frame_width: float = 0.2  # width of the frame around the opening [m]
+    frame_width: float = 0.25  # width of the frame around the opening [m]
     frame_depth: float = 0.1  # thickness of the frame along the pass direction [m]
 
 

@@ -1,0 +1,38 @@
+# agileflight: `make test` runs the suite, `make up` starts a training cluster on this machine.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+CONFIG ?= configs/experiments/generalist_state.yaml
+WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
+N      ?= 1
+ROUTER ?= tcp/127.0.0.1:7447
+
+.PHONY: venv test up down status workers bench bench-peers clean
+
+# torch is pinned first: a bare `torch` would pull a multi-GB CUDA build.
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q torch==2.13.0
+	$(BIN)/python -m pip install -q -e '.[test]'
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+test: venv
+	OMP_NUM_THREADS=1 $(BIN)/python -m pytest -q
+
+bench: venv
+	$(BIN)/agileflight bench sim
+	$(BIN)/agileflight bench tracks
+	$(BIN)/agileflight bench train
+
+# crazyflow (JAX + MuJoCo) in its own environment, never a test dependency
+bench-peers: venv
+	test -x .venv-peers/bin/python || $(PYTHON) -m venv .venv-peers
+	.venv-peers/bin/python -m pip install -q crazyflow
+	$(BIN)/python -m agileflight.bench.peers --python .venv-peers/bin/python
+
+clean:
+	rm -rf $(VENV) .venv-peers

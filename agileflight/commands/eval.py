@@ -1,0 +1,71 @@
+"""`agileflight eval --checkpoint CKPT --tracks ...`: success, lap times and S_pw on a track set."""
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+
+def _eval(args) -> int:
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from agileflight.eval.evaluate import evaluate, load_policy
+    from agileflight.eval.metrics import fmt_s
+    from agileflight.tracks.library import resolve_tracks
+
+    console = Console(stderr=bool(args.json == "-"))
+    tracks = resolve_tracks(args.tracks)
+    policy = load_policy(args.checkpoint, args.device)
+    with Progress(console=console, transient=True) as bar:
+        task = bar.add_task(f"{len(tracks)} tracks x {args.runs} runs", total=args.steps)
+        result = evaluate(policy, tracks, runs=args.runs, steps=args.steps, seed=args.seed, record=bool(args.plot),
+                          progress=lambda t, n: bar.update(task, completed=t))
+    traj = result.pop("_trajectories", None)
+    crashed = result.pop("_crashed", None)
+
+    table = Table(title=f"{Path(args.checkpoint).name}: {len(tracks)} tracks, {args.runs} runs each, seed {args.seed}")
+    for col in ("track", "success", "crash", "fastest lap [s]", "mean lap [s]", "± std", "score"):
+        table.add_column(col, justify="left" if col == "track" else "right")
+    for t in result["tracks"]:
+        table.add_row(t["name"], f"{t['success_rate']:.0%}", f"{t['crash_rate']:.0%}", fmt_s(t["fastest_lap_s"]),
+                      fmt_s(t["mean_lap_s"]), fmt_s(t["std_lap_s"]), f"{t['score']:.4f}")
+    console.print(table)
+    console.print(f"S_pw {result['s_pw']:.4f}   success {result['success_rate']:.1%}   "
+                  f"tracks flown {result['tracks_flown']}/{len(tracks)}")
+
+    if args.json:
+        text = json.dumps(result, indent=1)
+        if args.json == "-":
+            print(text)
+        else:
+            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json).write_text(text + "\n")
+            console.print(f"wrote {args.json}")
+    if args.plot:
+        from agileflight.eval.plot import plot_trajectories
+
+        out = Path(args.plot)
+        for i, (track, summary) in enumerate(zip(tracks, result["tracks"])):
+            rows = slice(i * args.runs, (i + 1) * args.runs)
+            name = re.sub(r"[^A-Za-z0-9_.-]+", "_", track.name)
+            plot_trajectories(track, traj[:, rows], crashed[rows], summary, out / f"{i:02d}_{name}.png")
+        console.print(f"wrote {len(tracks)} pictures to {out}/")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("eval", help="evaluate a checkpoint on a track set: success, lap times, S_pw",
+                       description="The paper's protocol: deterministic policy, jittered starts, RUNS runs per "
+                       "track of STEPS control steps. S_pw = mean over tracks of success rate x mean 1/lap.")
+    p.add_argument("--checkpoint", required=True, help="a checkpoint file (.pt) from train or pull")
+    p.add_argument("--tracks", nargs="+", required=True,
+                   help="library names (splits), YAML files, folders or globs, e.g. runs/testset")
+    p.add_argument("--runs", type=int, default=25, help="runs per track (default 25)")
+    p.add_argument("--steps", type=int, default=1000, help="control steps per run (default 1000 = 20 s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the start jitter (default 0)")
+    p.add_argument("--json", metavar="OUT", help="write the result as JSON (- for stdout)")
+    p.add_argument("--plot", metavar="DIR", help="write a top-view picture per track with its trajectories")
+    p.add_argument("--device", default="cpu")
+    p.set_defaults(func=_eval)

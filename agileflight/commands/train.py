@@ -1,0 +1,29 @@
+"""`agileflight train CONFIG [key=value ...] [--resume]`."""
+from __future__ import annotations
+
+
+def _train(args) -> int:
+    from agileflight.train import Trainer, load_train_config
+
+    overrides = list(args.overrides)
+    if args.run:
+        overrides.append(f"run={args.run}")
+    cfg = load_train_config(args.config, overrides)
+    trainer = Trainer(cfg, runs_dir=args.runs_dir, resume=args.resume)
+    print(f"training {cfg.run}: {cfg.num_envs} slots x {cfg.rollout_steps} steps per iteration, "
+          f"{cfg.total_env_steps:,} env-steps; files in {trainer.dir}", flush=True)
+    summary = trainer.train()
+    print(f"done: {trainer.env_steps:,} env-steps, checkpoint {trainer.store.path('latest')}")
+    return 0 if summary is not None else 1
+
+
+def register(sub) -> None:
+    p = sub.add_parser("train", help="train a policy in one process (the paper's Algorithm 1)",
+                       description="Train in one process. CONFIG is a YAML in configs/experiments/; "
+                       "key=value pairs override it (e.g. num_envs=256 ppo.lr=1e-4).")
+    p.add_argument("config", help="experiment YAML, e.g. configs/experiments/st_splits.yaml")
+    p.add_argument("overrides", nargs="*", help="key=value overrides (dotted keys)")
+    p.add_argument("--resume", action="store_true", help="continue runs/<run>/ from its latest checkpoint")
+    p.add_argument("--run", help="run name (default: the config's `run`)")
+    p.add_argument("--runs-dir", default="runs", help="where runs live (default: runs)")
+    p.set_defaults(func=_train)

@@ -1,0 +1,52 @@
+"""The paper's 40-value state observation.
+
+[R_WB first two columns (6), v (3), omega (3), previous action (4),
+ drone-to-corner vectors of the next gate (12), corner-to-corner vectors from the next gate to
+ the one after (12)]. Velocities and vectors are in the world frame, omega in the body frame.
+Corners are always ordered top-left, top-right, bottom-right, bottom-left as seen when
+flying through the gate.
+"""
+from __future__ import annotations
+
+import torch
+
+from agileflight.sim.gates import Gates
+
+OBS_DIM = 40
+
+
+def gate_corners(gates: Gates) -> torch.Tensor:
+    """[N, G, 4, 3] world corners of every gate's opening."""
+    h = gates.half_size.view(-1, 1, 1)
+    lat = torch.stack([-gates.sin, gates.cos, torch.zeros_like(gates.cos)], -1)  # left of the pass direction
+    up = torch.zeros_like(lat)
+    up[..., 2] = 1.0
+    # (lateral, vertical) signs: top-left, top-right, bottom-right, bottom-left
+    signs = torch.tensor([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]], device=lat.device)
+    offs = signs[None, None, :, 0:1] * lat[:, :, None, :] + signs[None, None, :, 1:2] * up[:, :, None, :]
+    return gates.centers[:, :, None, :] + h.unsqueeze(-1) * offs
+
+
+def state_observation(
+    quat: torch.Tensor,
+    vel: torch.Tensor,
+    omega: torch.Tensor,
+    prev_action: torch.Tensor,
+    pos: torch.Tensor,
+    corners: torch.Tensor,
+    next_gate: torch.Tensor,
+    gate_count: torch.Tensor,
+) -> torch.Tensor:
+    n = pos.shape[0]
+    rows = torch.arange(n, device=pos.device)
+    after = (next_gate + 1) % gate_count
+    c1 = corners[rows, next_gate]  # [N, 4, 3]
+    c2 = corners[rows, after]
+    w, x, y, z = quat.unbind(-1)
+    # first two columns of R_WB
+    rot = torch.stack(
+        [1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y),
+         2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], -1)
+    return torch.cat(
+        [rot, vel, omega, prev_action, (c1 - pos[:, None, :]).reshape(n, 12), (c2 - c1).reshape(n, 12)], -1
+    )

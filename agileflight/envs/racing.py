@@ -1,0 +1,219 @@
+"""The racing task: N slots, each one drone on its own track, stepped as one batch.
+
+Gymnasium-style on batches: `reset() -> obs`, `step(action) -> obs, reward, terminated,
+truncated, info`. Finished slots are reset automatically; `info["final_obs"]` holds the
+observation they ended in (to bootstrap truncated episodes). A slot's track can be replaced
+with `set_tracks` without touching the other slots.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from agileflight.config import require
+from agileflight.envs.observation import OBS_DIM, gate_corners, state_observation
+from agileflight.envs.reward import TERMS, RewardConfig, reward_terms
+from agileflight.sim.gates import Gates
+from agileflight.sim.simulator import SimConfig, Simulator
+from agileflight.tracks.batch import stack_tracks
+from agileflight.tracks.track import Track
+
+CRASH_NONE, CRASH_GATE, CRASH_GROUND, CRASH_BOUNDS = 0, 1, 2, 3
+CRASH_NAMES = {CRASH_NONE: "", CRASH_GATE: "gate", CRASH_GROUND: "ground", CRASH_BOUNDS: "bounds"}
+
+
+@dataclass
+class EnvConfig:
+    sim: SimConfig = field(default_factory=SimConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    max_steps: int = 1500  # episode step limit (truncation, bootstrapped)
+    start_jitter: tuple[float, float, float] = (0.8, 0.8, 0.6)  # uniform +- around the start [m]
+    random_start_gate: float = 0.0  # probability that a training episode starts before a random gate
+    max_gates: int = 10  # gate rows are padded to this width so any track fits a slot
+
+    def __post_init__(self) -> None:
+        require(self.max_steps > 0, "max_steps", f"must be positive, got {self.max_steps}")
+        require(all(j >= 0 for j in self.start_jitter), "start_jitter", "must be >= 0")
+        require(0.0 <= self.random_start_gate <= 1.0, "random_start_gate", "must be in [0, 1]")
+
+
+class RacingEnv:
+    obs_dim = OBS_DIM
+    act_dim = 4
+
+    def __init__(self, cfg: EnvConfig, tracks: list[Track], device: str | torch.device = "cpu", seed: int = 0):
+        self.cfg = cfg
+        self.num = len(tracks)
+        self.device = torch.device(device)
+        self.sim = Simulator(cfg.sim, self.num, self.device, seed=seed)
+        self.gen = torch.Generator().manual_seed(seed + 1)
+        self.dt = cfg.sim.control_dt
+        self.tracks: list[Track] = list(tracks)
+        self.gates = stack_tracks(self.tracks, self.device, max_gates=cfg.max_gates)
+        self._update_track_tensors()
+        n, dev = self.num, self.device
+        f32 = dict(device=dev, dtype=torch.float32)
+        self.next_gate = torch.zeros(n, dtype=torch.long, device=dev)
+        self.steps = torch.zeros(n, dtype=torch.long, device=dev)
+        self.action = torch.zeros(n, 4, **f32)
+        self.action_filtered = torch.zeros(n, 4, **f32)
+        self.dist = torch.zeros(n, **f32)
+        self.last_gate0 = torch.full((n,), -1.0, **f32)  # time of the last pass of gate 0
+        self.ep_return = torch.zeros(n, **f32)
+        self.ep_gates = torch.zeros(n, dtype=torch.long, device=dev)
+        self.ep_laps = torch.zeros(n, dtype=torch.long, device=dev)
+        self.ep_best_lap = torch.full((n,), float("inf"), **f32)
+        self.ep_terms = {k: torch.zeros(n, **f32) for k in TERMS}
+        self.hover_action = (2.0 * self.sim.params.hover_thrust() / self.sim.params.thrust_max - 1.0).to(dev)
+        self.random_start = cfg.random_start_gate
+        self._obs = None
+
+    # ---------------------------------------------------------------- tracks
+    def _update_track_tensors(self) -> None:
+        self.corners = gate_corners(self.gates)
+        self.start_pos = torch.tensor(np.stack([t.start_position for t in self.tracks]), dtype=torch.float32, device=self.device)
+        self.start_yaw = torch.tensor([t.start_yaw for t in self.tracks], dtype=torch.float32, device=self.device)
+        b = self.gates.bounds
+        margin = self.sim.params.radius + 0.1
+        self.safe_lo = b[:, :3] + margin
+        self.safe_lo[:, 2] = torch.clamp(self.safe_lo[:, 2], min=self.sim.params.radius + 0.2)
+        self.safe_hi = b[:, 3:] - margin
+
+    def set_tracks(self, slots: list[int], tracks: list[Track]) -> None:
+        """Give slots new tracks; those slots start a new episode on their next step."""
+        if not slots:
+            return
+        for s, t in zip(slots, tracks):
+            self.tracks[s] = t
+        idx = torch.tensor(slots, dtype=torch.long, device=self.device)
+        self.gates.assign(idx, stack_tracks(tracks, self.device, max_gates=self.cfg.max_gates))
+        self._update_track_tensors()
+        self._reset_slots(idx)
+        if self._obs is not None:
+            self._obs[idx] = self._observe()[idx]
+
+    # ---------------------------------------------------------------- reset
+    def _reset_slots(self, idx: torch.Tensor, training_start: bool = True) -> None:
+        n = idx.numel()
+        if n == 0:
+            return
+        pos = self.start_pos[idx].clone()
+        yaw = self.start_yaw[idx].clone()
+        nxt = torch.zeros(n, dtype=torch.long, device=self.device)
+        if training_start and self.random_start > 0:
+            pick = torch.rand(n, generator=self.gen).to(self.device) < self.random_start
+            if bool(pick.any()):
+                count = self.gates.count[idx]
+                k = (torch.rand(n, generator=self.gen).to(self.device) * count).long().clamp(max=count - 1)
+                rows = idx
+                c = self.gates.centers[rows, k]
+                gy = self.gates.yaws[rows, k]
+                behind = c - 2.0 * torch.stack([torch.cos(gy), torch.sin(gy), torch.zeros_like(gy)], -1)
+                pos = torch.where(pick[:, None], behind, pos)
+                yaw = torch.where(pick, gy, yaw)
+                nxt = torch.where(pick, k, nxt)
+        jitter = torch.tensor(self.cfg.start_jitter, dtype=torch.float32, device=self.device)
+        pos = pos + (torch.rand(n, 3, generator=self.gen).to(self.device) * 2 - 1) * jitter
+        pos = torch.maximum(torch.minimum(pos, self.safe_hi[idx]), self.safe_lo[idx])
+        self.sim.reset(idx, pos, yaw)
+        self.next_gate[idx] = nxt
+        self.steps[idx] = 0
+        hover = torch.zeros(n, 4, device=self.device)
+        hover[:, 0] = self.hover_action[idx]
+        self.action[idx] = hover
+        self.action_filtered[idx] = hover
+        rows = torch.arange(self.num, device=self.device)
+        self.dist[idx] = (self.gates.centers[rows, self.next_gate][idx] - pos).norm(dim=-1)
+        self.last_gate0[idx] = -1.0
+        self.ep_return[idx] = 0.0
+        self.ep_gates[idx] = 0
+        self.ep_laps[idx] = 0
+        self.ep_best_lap[idx] = float("inf")
+        for v in self.ep_terms.values():
+            v[idx] = 0.0
+
+    def _observe(self) -> torch.Tensor:
+        s = self.sim.state
+        return state_observation(s.quat, s.vel, s.omega, self.action, s.pos, self.corners, self.next_gate, self.gates.count)
+
+    def reset(self, training: bool = True) -> torch.Tensor:
+        self.random_start = self.cfg.random_start_gate if training else 0.0
+        self._reset_slots(torch.arange(self.num, device=self.device), training_start=training)
+        self._obs = self._observe()
+        return self._obs
+
+    # ---------------------------------------------------------------- step
+    def action_to_command(self, action: torch.Tensor) -> torch.Tensor:
+        """[-1, 1]^4 -> collective thrust in [0, 4 thrust_max] and body rates scaled by max_rates."""
+        p = self.sim.params
+        thrust = (action[:, 0] + 1.0) * 0.5 * 4.0 * p.thrust_max
+        return torch.cat([thrust.unsqueeze(-1), action[:, 1:] * p.max_rates], -1)
+
+    def step(self, action: torch.Tensor):
+        if action.shape != (self.num, 4):
+            raise ValueError(f"action: expected shape ({self.num}, 4), got {tuple(action.shape)}")
+        action = action.to(self.device, torch.float32).clamp(-1.0, 1.0)
+        rows = torch.arange(self.num, device=self.device)
+        prev_pos = self.sim.state.pos
+        self.sim.step(self.action_to_command(action))
+        s = self.sim.state
+        ev = self.sim.check(prev_pos, self.next_gate, self.gates)
+        crashed = ev.crashed
+
+        # progress is measured to the gate that was next before the step
+        dist_after = (self.gates.centers[rows, self.next_gate] - s.pos).norm(dim=-1)
+        b = self.cfg.reward.lowpass_gain(self.dt)
+        self.action_filtered = self.action_filtered + b * (action - self.action_filtered)
+        terms = reward_terms(
+            self.cfg.reward, self.dist, dist_after, ev.passed, ev.error, self.gates.half_size, crashed,
+            s.omega, self.sim.params.max_rates, action, self.action_filtered,
+        )
+        reward = sum(terms.values())
+        self.action = action
+        self.steps += 1
+        t_now = self.steps.to(torch.float32) * self.dt
+
+        # laps: every pass of gate 0 after the first closes a lap (gates are passed in order)
+        through0 = ev.passed & (self.next_gate == 0)
+        lap_done = through0 & (self.last_gate0 >= 0)
+        lap_time = torch.where(lap_done, t_now - self.last_gate0, torch.full_like(t_now, float("inf")))
+        self.ep_best_lap = torch.minimum(self.ep_best_lap, lap_time)
+        self.ep_laps += lap_done.long()
+        self.last_gate0 = torch.where(through0, t_now, self.last_gate0)
+        self.ep_gates += ev.passed.long()
+        self.next_gate = torch.where(ev.passed, (self.next_gate + 1) % self.gates.count, self.next_gate)
+        self.dist = (self.gates.centers[rows, self.next_gate] - s.pos).norm(dim=-1)
+        self.ep_return += reward
+        for k, v in terms.items():
+            self.ep_terms[k] += v
+
+        terminated = crashed
+        truncated = (self.steps >= self.cfg.max_steps) & ~terminated
+        done = terminated | truncated
+        obs = self._observe()
+        cause = torch.where(ev.hit_gate, CRASH_GATE, torch.where(ev.hit_ground, CRASH_GROUND,
+                            torch.where(ev.out_of_bounds, CRASH_BOUNDS, CRASH_NONE)))
+        info = {
+            "final_obs": obs,
+            "done": done,
+            "passed": ev.passed,
+            "lap_done": lap_done,
+            "lap_time": lap_time,
+            "ep_return": self.ep_return.clone(),
+            "ep_gates": self.ep_gates.clone(),
+            "ep_laps": self.ep_laps.clone(),
+            "ep_best_lap": self.ep_best_lap.clone(),
+            "ep_length": self.steps.clone(),
+            "crash_cause": torch.where(crashed, cause, torch.zeros_like(cause)),
+            "terms": terms,
+        }
+        if bool(done.any()):
+            idx = done.nonzero().flatten()
+            info["ep_terms"] = {k: v[idx].clone() for k, v in self.ep_terms.items()}
+            self._reset_slots(idx, training_start=self.random_start > 0)
+            obs = obs.clone()
+            obs[idx] = self._observe()[idx]
+        self._obs = obs
+        return obs, reward, terminated, truncated, info

@@ -1,0 +1,73 @@
+"""Actor and critic networks: an MLP Gaussian policy over [-1, 1]^4 and an MLP value function."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import torch
+from torch import nn
+
+from agileflight.config import require
+
+
+@dataclass
+class NetworkConfig:
+    actor_hidden: list[int] = field(default_factory=lambda: [128, 128])
+    critic_hidden: list[int] = field(default_factory=lambda: [128, 128])
+    activation: str = "tanh"  # tanh | elu | relu
+    init_std: float = 0.5  # initial action standard deviation
+    min_std: float = 0.0  # floor on the action standard deviation (0: none)
+
+    def __post_init__(self) -> None:
+        require(self.activation in ("tanh", "elu", "relu"), "activation", f"unknown {self.activation!r}")
+        require(self.init_std > 0, "init_std", "must be positive")
+        require(all(h > 0 for h in self.actor_hidden + self.critic_hidden), "actor_hidden/critic_hidden", "sizes must be positive")
+
+
+def _act(name: str) -> nn.Module:
+    return {"tanh": nn.Tanh, "elu": nn.ELU, "relu": nn.ReLU}[name]()
+
+
+def mlp(inp: int, hidden: list[int], out: int, activation: str, out_gain: float) -> nn.Sequential:
+    layers, d = [], inp
+    for h in hidden:
+        lin = nn.Linear(d, h)
+        nn.init.orthogonal_(lin.weight, math.sqrt(2))
+        nn.init.zeros_(lin.bias)
+        layers += [lin, _act(activation)]
+        d = h
+    last = nn.Linear(d, out)
+    nn.init.orthogonal_(last.weight, out_gain)
+    nn.init.zeros_(last.bias)
+    layers.append(last)
+    return nn.Sequential(*layers)
+
+
+class Actor(nn.Module):
+    """Gaussian policy with a state-independent log std; the mean starts at `init_action`."""
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: NetworkConfig, init_action: torch.Tensor | None = None):
+        super().__init__()
+        self.net = mlp(obs_dim, cfg.actor_hidden, act_dim, cfg.activation, 0.01)
+        if init_action is not None:
+            # e.g. hover thrust: without it the drone climbs out of the arena at every start
+            with torch.no_grad():
+                self.net[-1].bias.copy_(init_action)
+        self.log_std = nn.Parameter(torch.full((act_dim,), math.log(cfg.init_std)))
+        self.min_log_std = math.log(cfg.min_std) if cfg.min_std > 0 else -20.0
+
+    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.net(obs), self.log_std.clamp(min=self.min_log_std).expand(obs.shape[0], -1)
+
+    def distribution(self, obs: torch.Tensor) -> torch.distributions.Normal:
+        mean, log_std = self(obs)
+        return torch.distributions.Normal(mean, log_std.exp())
+
+
+class Critic(nn.Module):
+    def __init__(self, obs_dim: int, cfg: NetworkConfig):
+        super().__init__()
+        self.net = mlp(obs_dim, cfg.critic_hidden, 1, cfg.activation, 1.0)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs).squeeze(-1)

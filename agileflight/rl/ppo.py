@@ -1,0 +1,252 @@
+"""PPO: the rollout a worker produces, GAE, and the clipped-surrogate update.
+
+Read top to bottom as CleanRL's: `compute_gae` turns a rollout and critic values into
+advantages; `PPO.update` runs the minibatch epochs. The learner owns the critic, so values
+are computed here from the raw observations the rollout carries, not by the actors.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import torch
+from torch import nn
+
+from agileflight.config import require
+from agileflight.rl.networks import Actor, Critic, NetworkConfig
+from agileflight.rl.normalizer import RunningNorm
+
+
+@dataclass
+class PPOConfig:
+    gamma: float = 0.99  # discount
+    gae_lambda: float = 0.95  # GAE lambda
+    clip: float = 0.2  # surrogate clip range
+    epochs: int = 5  # passes over each batch
+    minibatch: int = 16384  # samples per gradient step
+    value_coef: float = 0.5  # weight of the value loss
+    entropy_coef: float = 0.0  # entropy bonus
+    max_grad_norm: float = 1.0  # gradient clipping
+    lr: float = 3e-4  # initial learning rate
+    lr_schedule: str = "adaptive"  # adaptive (KL target) | linear | constant
+    lr_min: float = 1e-5
+    lr_max: float = 1e-3  # cap for the adaptive schedule: early spikes destabilize training
+    kl_target: float = 0.01
+    weight_decay: float = 0.0  # the paper's L2 knob (Adam weight decay); 1e-5 for the generalist
+    normalize_advantages: bool = True
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+
+    def __post_init__(self) -> None:
+        require(0 < self.gamma <= 1, "gamma", "must be in (0, 1]")
+        require(0 <= self.gae_lambda <= 1, "gae_lambda", "must be in [0, 1]")
+        require(self.epochs >= 1, "epochs", "must be >= 1")
+        require(self.minibatch >= 1, "minibatch", "must be >= 1")
+        require(self.lr_schedule in ("adaptive", "linear", "constant"), "lr_schedule", f"unknown {self.lr_schedule!r}")
+        require(self.weight_decay >= 0, "weight_decay", "must be >= 0")
+
+
+@dataclass
+class Rollout:
+    """T steps of N slots, as acted by policy `version`. Observations are raw (unnormalized).
+
+    `trunc_t, trunc_n, trunc_obs` list the slots that hit the step limit, with the observation
+    they ended in, so that their last value is bootstrapped instead of cut.
+    """
+
+    obs: torch.Tensor  # [T, N, D]
+    actions: torch.Tensor  # [T, N, A] sampled (unclipped) actions
+    logp: torch.Tensor  # [T, N] behaviour log-probabilities
+    rewards: torch.Tensor  # [T, N]
+    terminated: torch.Tensor  # [T, N] bool: crash, no bootstrap
+    truncated: torch.Tensor  # [T, N] bool: step limit, bootstrap from trunc_obs
+    last_obs: torch.Tensor  # [N, D] observation after the last step
+    trunc_t: torch.Tensor  # [K] long
+    trunc_n: torch.Tensor  # [K] long
+    trunc_obs: torch.Tensor  # [K, D]
+    version: int  # policy version that acted
+
+    @property
+    def num_steps(self) -> int:
+        return self.obs.shape[0] * self.obs.shape[1]
+
+    @staticmethod
+    def cat(rollouts: list["Rollout"]) -> "Rollout":
+        """Join rollouts of equal length along the slot axis (for one update)."""
+        if len(rollouts) == 1:
+            return rollouts[0]
+        offs, ts, ns, os = 0, [], [], []
+        for r in rollouts:
+            ts.append(r.trunc_t)
+            ns.append(r.trunc_n + offs)
+            os.append(r.trunc_obs)
+            offs += r.obs.shape[1]
+        return Rollout(
+            obs=torch.cat([r.obs for r in rollouts], 1),
+            actions=torch.cat([r.actions for r in rollouts], 1),
+            logp=torch.cat([r.logp for r in rollouts], 1),
+            rewards=torch.cat([r.rewards for r in rollouts], 1),
+            terminated=torch.cat([r.terminated for r in rollouts], 1),
+            truncated=torch.cat([r.truncated for r in rollouts], 1),
+            last_obs=torch.cat([r.last_obs for r in rollouts], 0),
+            trunc_t=torch.cat(ts), trunc_n=torch.cat(ns), trunc_obs=torch.cat(os),
+            version=min(r.version for r in rollouts),
+        )
+
+
+def compute_gae(
+    rewards: torch.Tensor,
+    values: torch.Tensor,
+    next_values: torch.Tensor,
+    terminated: torch.Tensor,
+    truncated: torch.Tensor,
+    gamma: float,
+    lam: float,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Advantages and returns [T, N].
+
+    next_values[t] is V of the state after step t: the final state for truncated steps,
+    ignored (zero) for terminated steps. The advantage chain is cut at every episode end.
+    """
+    T = rewards.shape[0]
+    not_term = (~terminated).to(rewards.dtype)
+    not_done = (~(terminated | truncated)).to(rewards.dtype)
+    deltas = rewards + gamma * next_values * not_term - values
+    adv = torch.zeros_like(rewards)
+    last = torch.zeros_like(rewards[0])
+    for t in reversed(range(T)):
+        last = deltas[t] + gamma * lam * not_done[t] * last
+        adv[t] = last
+    return adv, adv + values
+
+
+def clipped_surrogate(ratio: torch.Tensor, adv: torch.Tensor, clip: float) -> torch.Tensor:
+    """PPO's policy loss: mean of max(-A r, -A clip(r, 1-eps, 1+eps))."""
+    return torch.max(-adv * ratio, -adv * ratio.clamp(1 - clip, 1 + clip)).mean()
+
+
+class PPO:
+    """Actor, critic, observation normalizer and optimizer; `update(rollout)` is one iteration."""
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: PPOConfig, device="cpu", init_action: torch.Tensor | None = None):
+        self.cfg = cfg
+        self.device = torch.device(device)
+        self.actor = Actor(obs_dim, act_dim, cfg.network, init_action).to(self.device)
+        self.critic = Critic(obs_dim, cfg.network).to(self.device)
+        self.norm = RunningNorm(obs_dim, device=self.device)
+        self.params = list(self.actor.parameters()) + list(self.critic.parameters())
+        self.optimizer = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, weight_decay=cfg.weight_decay)
+        self.lr = cfg.lr
+        self.version = 0  # number of updates made; the policy version of published weights
+
+    # ------------------------------------------------------------------ acting
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor, deterministic: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
+        """Actions (unclipped samples, or the mean) and their log-probabilities."""
+        dist = self.actor.distribution(self.norm(obs.to(self.device)))
+        a = dist.mean if deterministic else dist.sample()
+        return a, dist.log_prob(a).sum(-1)
+
+    # ------------------------------------------------------------------ learning
+    @torch.no_grad()
+    def _values(self, obs: torch.Tensor, chunk: int = 65536) -> torch.Tensor:
+        flat = obs.reshape(-1, obs.shape[-1])
+        out = torch.cat([self.critic(self.norm(flat[i:i + chunk])) for i in range(0, flat.shape[0], chunk)])
+        return out.reshape(obs.shape[:-1])
+
+    def set_progress(self, fraction: float) -> None:
+        """For the linear schedule: fraction of training done, in [0, 1]."""
+        if self.cfg.lr_schedule == "linear":
+            self.lr = max(self.cfg.lr * (1.0 - fraction), self.cfg.lr_min)
+
+    def update(self, r: Rollout) -> dict:
+        cfg = self.cfg
+        dev = self.device
+        obs = r.obs.to(dev)
+        self.norm.update(obs)
+
+        values = self._values(obs)
+        next_obs_values = self._values(torch.cat([obs[1:], r.last_obs.to(dev)[None]], 0))
+        if r.trunc_t.numel():
+            next_obs_values[r.trunc_t.to(dev), r.trunc_n.to(dev)] = self._values(r.trunc_obs.to(dev))
+        adv, returns = compute_gae(
+            r.rewards.to(dev), values, next_obs_values, r.terminated.to(dev), r.truncated.to(dev), cfg.gamma, cfg.gae_lambda
+        )
+
+        D = obs.shape[-1]
+        b_obs = self.norm(obs.reshape(-1, D))
+        b_act = r.actions.to(dev).reshape(-1, r.actions.shape[-1])
+        b_logp = r.logp.to(dev).reshape(-1)
+        b_adv = adv.reshape(-1)
+        b_ret = returns.reshape(-1)
+        n = b_obs.shape[0]
+        mb = min(cfg.minibatch, n)
+
+        stats = {"policy_loss": 0.0, "value_loss": 0.0, "entropy": 0.0, "approx_kl": 0.0, "clip_frac": 0.0}
+        count = 0
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(n, device=dev)
+            for start in range(0, n - mb + 1, mb):
+                idx = perm[start:start + mb]
+                dist = self.actor.distribution(b_obs[idx])
+                logp = dist.log_prob(b_act[idx]).sum(-1)
+                log_ratio = logp - b_logp[idx]
+                ratio = log_ratio.exp()
+                a = b_adv[idx]
+                if cfg.normalize_advantages:
+                    a = (a - a.mean()) / (a.std() + 1e-8)
+                pg_loss = clipped_surrogate(ratio, a, cfg.clip)
+                v_loss = 0.5 * (self.critic(b_obs[idx]) - b_ret[idx]).pow(2).mean()
+                entropy = dist.entropy().sum(-1).mean()
+                loss = pg_loss + cfg.value_coef * v_loss - cfg.entropy_coef * entropy
+
+                for g in self.optimizer.param_groups:
+                    g["lr"] = self.lr
+                self.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                nn.utils.clip_grad_norm_(self.params, cfg.max_grad_norm)
+                self.optimizer.step()
+
+                with torch.no_grad():
+                    kl = ((ratio - 1) - log_ratio).mean().item()
+                    clip_frac = ((ratio - 1).abs() > cfg.clip).float().mean().item()
+                if cfg.lr_schedule == "adaptive":
+                    # keep each step's policy change near the KL target
+                    if kl > 2.0 * cfg.kl_target:
+                        self.lr = max(self.lr / 1.5, cfg.lr_min)
+                    elif kl < 0.5 * cfg.kl_target:
+                        self.lr = min(self.lr * 1.5, cfg.lr_max)
+                stats["policy_loss"] += pg_loss.item()
+                stats["value_loss"] += v_loss.item()
+                stats["entropy"] += entropy.item()
+                stats["approx_kl"] += kl
+                stats["clip_frac"] += clip_frac
+                count += 1
+        self.version += 1
+        out = {k: v / max(count, 1) for k, v in stats.items()}
+        out.update(lr=self.lr, action_std=float(self.actor.log_std.detach().exp().mean()), version=self.version,
+                   value_mean=float(values.mean()), return_mean=float(returns.mean()))
+        return out
+
+    # ------------------------------------------------------------------ state
+    def policy_state(self) -> dict:
+        """What an actor needs to act: actor weights, normalizer statistics, version."""
+        return {"actor": {k: v.detach().cpu().clone() for k, v in self.actor.state_dict().items()},
+                "norm": self.norm.state_dict(), "version": self.version}
+
+    def load_policy_state(self, d: dict) -> None:
+        self.actor.load_state_dict(d["actor"])
+        self.norm.load_state_dict(d["norm"])
+        self.version = int(d["version"])
+
+    def state_dict(self) -> dict:
+        return {"actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+                "optimizer": self.optimizer.state_dict(), "norm": self.norm.state_dict(),
+                "version": self.version, "lr": self.lr}
+
+    def load_state_dict(self, d: dict) -> None:
+        self.actor.load_state_dict(d["actor"])
+        self.critic.load_state_dict(d["critic"])
+        self.optimizer.load_state_dict(d["optimizer"])
+        self.norm.load_state_dict(d["norm"])
+        self.version = int(d["version"])
+        self.lr = float(d["lr"])

@@ -1,0 +1,42 @@
+# Track generators and track checks (agileflight/tracks/spline.py, uniform.py, validate.py).
+# Sized for an indoor racing arena like SplitS's: 24 x 17 x 6 m, gates of 1.5 m.
+# The paper's symbols are in the comments (appendix "Spline-Based Track Generation").
+
+spline:                           # the informed generator (paper's Algorithm)
+  bounds: [-10.0, -8.0, 0.0, 14.0, 9.0, 6.0]   # B: xmin ymin zmin xmax ymax zmax [m]
+  gate_size: 1.5                  # inner opening [m]
+  frame_width: 0.25               # gate height h_g = gate_size + 2 frame_width = 2 m
+  num_gates: [6, 8]               # N_g, drawn uniformly per track
+  num_control_points: [4, 7]      # N_c, drawn uniformly per attempt
+  control_spacing_min: 5.0        # d_min: horizontal spacing of control points [m]
+  boundary_padding: 2.0           # delta_b [m]
+  smoothing: 0.0                  # s of splprep (0: interpolate the control points)
+  degree: 3                       # k of splprep
+  gate_spacing_min: 3.0           # d_g_min [m]
+  kappa_max: 1.5                  # maximum spline curvature [1/m] (turn radius >= 0.67 m)
+  reach_kappa_max: 2.0            # ours: sharpest Hermite turn between consecutive gates [1/m]
+  clearance: 0.25                 # ours: drone radius; spline to every frame and to the bounds [m]
+  start_distance: 2.0             # start this far behind gate 0 [m]
+  max_attempts: 1000              # M
+  point_tries: 50                 # draws per control point before an attempt gives up
+  arc_length_samples: 512         # trapezoid nodes of the arc-length integral
+  spline_points: 256              # spline samples stored with the track (equal arc length)
+
+uniform:                          # the ablation baseline: uniform gates, same spacing/bounds checks
+  bounds: [-10.0, -8.0, 0.0, 14.0, 9.0, 6.0]
+  gate_size: 1.5
+  frame_width: 0.25
+  num_gates: [6, 8]
+  boundary_padding: 2.0
+  gate_spacing_min: 3.0
+  start_distance: 2.0
+  max_attempts: 1000
+
+checks:                           # `agileflight tracks check` and check_track(); loose enough
+  num_gates: [3, 16]              #   for SplitS (gates 3 and 4 stacked 1.98 m apart) and for
+  gate_spacing_min: 1.9           #   every spline track the generator accepts
+  boundary_padding: 2.0
+  frame_width: 0.25
+  kappa_max: 1.5
+  reach_kappa_max: 2.0
+  clearance: 0.25

@@ -1,0 +1,16 @@
+# Oval: a human-designed track of this project (agileflight), one of five added so that
+# configs/tracks/ has counterparts of all nine human-designed test tracks of the paper.
+# Shape: the simplest loop: six gates on an ellipse, nearly level; a warm-up and sanity track.
+# Arena as SplitS (24 x 17 x 6 m); gates 1.5 m; yaw_deg is the pass direction (degrees).
+name: oval
+source: 'agileflight design: Oval'
+gate_size: 1.5
+bounds: [-10.0, -8.0, 0.0, 14.0, 9.0, 6.0]
+start: {position: [11.0, -1.5, 2.0], yaw_deg: 90.0}
+gates:
+  - {position: [11.0, 0.5, 2.0], yaw_deg: 90.0}
+  - {position: [6.5, 5.25, 1.8], yaw_deg: 161.0}
+  - {position: [-2.5, 5.25, 1.4], yaw_deg: -161.0}
+  - {position: [-7.0, 0.5, 1.2], yaw_deg: -90.0}
+  - {position: [-2.5, -4.25, 1.4], yaw_deg: -19.0}
+  - {position: [6.5, -4.25, 1.8], yaw_deg: 19.0}

@@ -1,0 +1,40 @@
+"""S_pw and the evaluation harness."""
+import json
+
+import pytest
+
+from agileflight.eval.metrics import RunResult, overall, s_pw, track_summary
+
+
+def test_s_pw_on_a_synthetic_set():
+    a = track_summary("a", [RunResult(2, False, 5.0), RunResult(1, False, 4.0), RunResult(0, True, float("inf")),
+                            RunResult(3, True, 3.0)])  # crashed after laps: not a success
+    b = track_summary("b", [RunResult(0, False, float("inf"))] * 4)  # never lapped
+    assert a["success_rate"] == 0.5 and a["crash_rate"] == 0.5
+    assert a["fastest_lap_s"] == 4.0 and a["mean_lap_s"] == 4.5
+    assert a["score"] == pytest.approx((1 / 5 + 1 / 4) / 2)
+    assert b["success_rate"] == 0 and b["score"] == 0 and b["fastest_lap_s"] is None
+    assert s_pw([a, b]) == pytest.approx((0.5 * 0.225 + 0) / 2)
+    o = overall([a, b])
+    assert o["success_rate"] == pytest.approx(2 / 8) and o["tracks_flown"] == 1
+
+
+def test_eval_command_writes_the_documented_json(tmp_path):
+    from agileflight.cli import main
+    from agileflight.config import from_dict
+    from agileflight.train import Trainer, TrainConfig
+
+    cfg = from_dict(TrainConfig, {"run": "t", "num_envs": 8, "rollout_steps": 10, "total_env_steps": 80, "threads": 1,
+                                  "ppo": {"minibatch": 80, "epochs": 1}, "tasks": {"tracks": ["splits"]}})
+    Trainer(cfg, runs_dir=tmp_path, quiet=True).train()
+    out = tmp_path / "e.json"
+    ckpt = tmp_path / "t" / "checkpoints" / "latest.pt"
+    assert main(["eval", "--checkpoint", str(ckpt), "--tracks", "splits", "figure8", "--runs", "3", "--steps", "40",
+                 "--seed", "5", "--json", str(out), "--plot", str(tmp_path / "pics")]) == 0
+    r = json.loads(out.read_text())
+    for k in ("s_pw", "success_rate", "runs", "seed", "tracks"):
+        assert k in r
+    assert r["runs"] == 3 and r["seed"] == 5 and [t["name"] for t in r["tracks"]] == ["splits", "figure8"]
+    for t in r["tracks"]:
+        assert set(t) >= {"name", "runs", "success_rate", "crash_rate", "fastest_lap_s", "mean_lap_s", "std_lap_s", "score"}
+    assert len(list((tmp_path / "pics").glob("*.png"))) == 2

@@ -1,0 +1,112 @@
+"""PPO pieces with hand-computed numbers, and a short training run whose return must rise."""
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from agileflight.rl.normalizer import RunningNorm
+from agileflight.rl.ppo import PPO, PPOConfig, Rollout, clipped_surrogate, compute_gae
+
+
+def test_gae_with_a_truncation_and_a_crash():
+    # one slot, 4 steps: truncated after step 1 (bootstrap from V(final) = 2), crash at step 3
+    r = torch.tensor([[1.0], [1.0], [1.0], [1.0]])
+    v = torch.tensor([[0.5], [0.5], [0.5], [0.5]])
+    nv = torch.tensor([[0.5], [2.0], [0.5], [9.9]])  # 9.9 must be ignored: terminated
+    term = torch.tensor([[False], [False], [False], [True]])
+    trunc = torch.tensor([[False], [True], [False], [False]])
+    g, lam = 0.9, 0.8
+    adv, ret = compute_gae(r, v, nv, term, trunc, g, lam)
+    d3 = 1.0 - 0.5
+    d2 = 1.0 + g * 0.5 - 0.5
+    a3, a2 = d3, d2 + g * lam * d3
+    d1 = 1.0 + g * 2.0 - 0.5
+    d0 = 1.0 + g * 0.5 - 0.5
+    a1, a0 = d1, d0 + g * lam * d1
+    assert adv[:, 0].tolist() == pytest.approx([a0, a1, a2, a3])
+    assert ret[:, 0].tolist() == pytest.approx([a0 + 0.5, a1 + 0.5, a2 + 0.5, a3 + 0.5])
+
+
+def test_clipped_surrogate_by_hand():
+    ratio = torch.tensor([1.5, 0.5, 1.1, 0.7])
+    adv = torch.tensor([1.0, 1.0, -1.0, -1.0])
+    # A>0: min(r, clip(r)) A -> 1.2, 0.5 ; A<0: max -> -1.1, -0.8
+    expected = -(1.2 + 0.5 - 1.1 - 0.8) / 4
+    assert clipped_surrogate(ratio, adv, 0.2).item() == pytest.approx(expected)
+
+
+def test_running_norm_matches_the_whole_batch():
+    g = torch.Generator().manual_seed(0)
+    x = torch.randn(1000, 5, generator=g) * torch.tensor([1.0, 2, 3, 4, 5]) + 7
+    n = RunningNorm(5)
+    n.update(x[:300])
+    n.update(x[300:])
+    assert torch.allclose(n.mean, x.double().mean(0), atol=1e-9)
+    assert torch.allclose(n.var, x.double().var(0, unbiased=False), atol=1e-6)
+    z = n(x)
+    assert torch.allclose(z.mean(0), torch.zeros(5), atol=1e-5)
+    m = RunningNorm(5)
+    m.load_state_dict(n.state_dict())
+    assert torch.equal(m(x), z)
+
+
+def tiny_rollout(T=8, N=4, D=3, version=0):
+    g = torch.Generator().manual_seed(1)
+    return Rollout(torch.randn(T, N, D, generator=g), torch.randn(T, N, 2, generator=g), torch.randn(T, N, generator=g) - 2,
+                   torch.randn(T, N, generator=g), torch.zeros(T, N, dtype=torch.bool), torch.zeros(T, N, dtype=torch.bool),
+                   torch.randn(N, D, generator=g), torch.tensor([2]), torch.tensor([1]), torch.randn(1, D, generator=g), version)
+
+
+def test_update_counts_versions_and_weight_decay_shrinks_weights():
+    cfg = PPOConfig(minibatch=16, epochs=2, weight_decay=0.0)
+    ppo = PPO(3, 2, cfg)
+    stats = ppo.update(tiny_rollout())
+    assert ppo.version == 1 and stats["version"] == 1
+    for k in ("policy_loss", "value_loss", "entropy", "approx_kl", "lr"):
+        assert math.isfinite(stats[k])
+    # the same update with L2 leaves smaller weights
+    norms = []
+    for wd in (0.0, 1.0):
+        torch.manual_seed(0)
+        p = PPO(3, 2, PPOConfig(minibatch=16, epochs=2, weight_decay=wd, lr_schedule="constant", lr=1e-2))
+        for _ in range(5):
+            p.update(tiny_rollout())
+        norms.append(sum(float(w.detach().pow(2).sum()) for w in p.critic.parameters()))
+    assert norms[1] < norms[0]
+
+
+def test_rollout_cat_offsets_truncations():
+    a, b = tiny_rollout(N=4), tiny_rollout(N=3, version=2)
+    c = Rollout.cat([a, b])
+    assert c.obs.shape[1] == 7 and c.trunc_n.tolist() == [1, 5] and c.version == 0
+
+
+def test_state_round_trip_is_exact():
+    ppo = PPO(3, 2, PPOConfig(minibatch=16, epochs=1))
+    ppo.update(tiny_rollout())
+    other = PPO(3, 2, PPOConfig(minibatch=16, epochs=1))
+    other.load_state_dict(ppo.state_dict())
+    obs = torch.randn(5, 3)
+    assert torch.equal(ppo.act(obs, deterministic=True)[0], other.act(obs, deterministic=True)[0])
+    assert other.version == 1
+
+
+@pytest.mark.slow
+def test_short_training_on_an_easy_track_raises_the_return(tmp_path):
+    from agileflight.config import from_dict
+    from agileflight.train import Trainer, TrainConfig
+
+    cfg = from_dict(TrainConfig, {
+        "run": "easy", "num_envs": 128, "rollout_steps": 50, "total_env_steps": 128 * 50 * 40, "log_every_s": 0.0,
+        "threads": 1, "env": {"max_steps": 300, "start_jitter": [0.3, 0.3, 0.2]},
+        "ppo": {"minibatch": 1600, "epochs": 4, "network": {"actor_hidden": [64, 64], "critic_hidden": [64, 64]}},
+        "tasks": {"tracks": ["oval"]},
+    })
+    trainer = Trainer(cfg, runs_dir=tmp_path, quiet=True)
+    trainer.train()
+    lines = [__import__("json").loads(l) for l in (tmp_path / "easy" / "metrics.jsonl").read_text().splitlines()]
+    rets = [l["ep_return"] for l in lines if l["episodes"]]
+    first, last = np.mean(rets[:5]), np.mean(rets[-5:])
+    assert last > first + 2.0, (first, last)
+    assert (tmp_path / "easy" / "checkpoints" / "latest.pt").exists()
