@@ -18,6 +18,7 @@ import torch
 import yaml
 
 from agileflight.config import ConfigError, from_dict, load_yaml, apply_overrides, require, to_dict
+from agileflight.cluster_config import ClusterConfig
 from agileflight.curriculum.flatness import SwitchingConfig
 from agileflight.envs.racing import EnvConfig, RacingEnv
 from agileflight.rl.checkpoint import CheckpointStore, load_checkpoint
@@ -61,6 +62,7 @@ class TrainConfig:
     env: EnvConfig = field(default_factory=EnvConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     tasks: TasksConfig = field(default_factory=lambda: TasksConfig(tracks=["splits"]))
+    cluster: ClusterConfig = field(default_factory=ClusterConfig)  # services/: see agileflight/cluster_config.py
 
     def __post_init__(self) -> None:
         require(self.num_envs > 0, "num_envs", "must be positive")
@@ -68,8 +70,28 @@ class TrainConfig:
         require(self.total_env_steps > 0, "total_env_steps", "must be positive")
 
 
-def load_train_config(path: str | Path, overrides: list[str] | None = None) -> TrainConfig:
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def load_config_data(path: str | Path, _seen: tuple = ()) -> dict:
+    """A config file as a mapping; `extends: other.yaml` (relative to the file) is merged under it."""
+    path = Path(path)
     data = load_yaml(path)
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data
+    base_path = (path.parent / parent).resolve()
+    if base_path in _seen:
+        raise ConfigError(f"{path}: extends: {parent} makes a cycle")
+    return _merge(load_config_data(base_path, _seen + (base_path,)), data)
+
+
+def load_train_config(path: str | Path, overrides: list[str] | None = None) -> TrainConfig:
+    data = load_config_data(path)
     apply_overrides(data, overrides or [])
     try:
         return from_dict(TrainConfig, data)
@@ -104,6 +126,7 @@ class EpisodeStats:
 
     def clear(self) -> None:
         self.returns, self.gates, self.laps, self.best, self.crashed, self.success = [], [], [], [], [], []
+        self.terms: dict[str, list] = {}
 
     def add(self, info: dict, terminated: torch.Tensor) -> None:
         done = info["done"]
@@ -119,13 +142,16 @@ class EpisodeStats:
         self.success += ((laps >= 1) & ~crashed).tolist()
         best = info["ep_best_lap"][idx]
         self.best += best[torch.isfinite(best)].tolist()
+        for k, v in info.get("ep_terms", {}).items():
+            self.terms.setdefault(k, []).extend(v.tolist())
 
     def summary(self) -> dict:
         def mean(x):
             return float(np.mean(x)) if x else float("nan")
         return {"episodes": len(self.returns), "ep_return": mean(self.returns), "ep_gates": mean(self.gates),
                 "ep_laps": mean(self.laps), "crash_rate": mean(self.crashed), "success_rate": mean(self.success),
-                "lap_time_best": float(min(self.best)) if self.best else float("nan"), "lap_time_mean": mean(self.best)}
+                "lap_time_best": float(min(self.best)) if self.best else float("nan"), "lap_time_mean": mean(self.best),
+                **{f"reward_{k}": mean(v) for k, v in self.terms.items()}}
 
 
 def collect(env: RacingEnv, ppo: PPO, obs: torch.Tensor, steps: int, stats: EpisodeStats):
@@ -242,7 +268,8 @@ class Trainer:
                               "env_steps_per_s": (self.env_steps - steps_at_log) / (now - t_log),
                               "collect_frac": t_collect / max(t_collect + t_update, 1e-9),
                               **ep, **upd, "switches": task["switches"], "tasks_seen": task["tasks_seen"],
-                              "p_switch_mean": task["p_switch"]["mean"], "p_switch_max": task["p_switch"]["max"]}
+                              "tasks_alive": task["active_slots"], "p_switch_mean": task["p_switch"]["mean"],
+                              "p_switch_min": task["p_switch"]["min"], "p_switch_max": task["p_switch"]["max"]}
                     metrics_f.write(json.dumps(record) + "\n")
                     metrics_f.flush()
                     summary = record
@@ -275,6 +302,7 @@ class Trainer:
             f"it {r['iteration']:>5} | {r['env_steps'] / 1e6:7.2f}M steps | {r['env_steps_per_s']:>7,.0f}/s | "
             f"ret {r['ep_return']:7.2f} | gates {r['ep_gates']:5.1f} | laps {r['ep_laps']:4.2f} | "
             f"succ {r['success_rate']:4.2f} | crash {r['crash_rate']:4.2f} | lap {lap} | std {r['action_std']:.3f} | "
-            f"lr {r['lr']:.1e} | switches {r['switches']} (p {r['p_switch_mean'] or 0:.3f}/{r['p_switch_max'] or 0:.3f})",
+            f"lr {r['lr']:.1e} | tasks {r['tasks_alive']} switches {r['switches']} "
+            f"p {r['p_switch_min'] or 0:.2f}..{r['p_switch_mean'] or 0:.2f}..{r['p_switch_max'] or 0:.2f}",
             flush=True,
         )

@@ -110,3 +110,18 @@ def test_short_training_on_an_easy_track_raises_the_return(tmp_path):
     first, last = np.mean(rets[:5]), np.mean(rets[-5:])
     assert last > first + 2.0, (first, last)
     assert (tmp_path / "easy" / "checkpoints" / "latest.pt").exists()
+
+
+def test_experiment_configs_load_and_extend(tmp_path):
+    from agileflight.config import ConfigError
+    from agileflight.train import load_train_config
+
+    base = load_train_config("configs/experiments/generalist_state.yaml")
+    sp = load_train_config("configs/experiments/generalist_state_spearman.yaml")
+    assert sp.tasks.switching.rule == "spearman" and sp.ppo.weight_decay == base.ppo.weight_decay == 1e-5
+    assert sp.tasks.generator == "spline" and sp.run == "generalist_state_spearman"
+    assert load_train_config("configs/experiments/generalist_state_uniform_gen.yaml").tasks.generator == "uniform"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("run: x\nppo: {epochz: 3}\ntasks: {tracks: [splits]}\n")
+    with pytest.raises(ConfigError, match="bad.yaml: ppo.epochz: unknown key"):
+        load_train_config(bad)

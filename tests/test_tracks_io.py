@@ -176,3 +176,15 @@ def test_resolve_tracks_specs(tmp_path):
     for spec in ("nosuchtrack", str(tmp_path / "z*.yaml")):
         with pytest.raises(ConfigError, match="nosuchtrack|glob"):
             resolve_tracks([spec])
+
+
+def test_import_command_writes_our_format(tmp_path):
+    from agileflight.cli import main
+
+    src, out = tmp_path / "track.yaml", tmp_path / "splits_imported.yaml"
+    src.write_text(MARL_SPLITS)
+    assert main(["tracks", "import", str(src), "--out", str(out), "--name", "splits"]) == 0
+    got, ref = load_track(out), load_library_track("splits")
+    assert got.name == "splits" and "gates:\n  - {position:" in out.read_text()
+    np.testing.assert_allclose(got.positions, ref.positions)
+    assert _wrapped_diff(got.yaws, ref.yaws).max() < 1e-5

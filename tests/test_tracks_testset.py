@@ -10,7 +10,7 @@ from agileflight.cli import main
 from agileflight.tracks.generate import make_generator
 from agileflight.tracks.io import load_track
 from agileflight.tracks.library import library_names, load_library_track
-from agileflight.tracks.testset import TOLERANCE, TestSet, build_testset, load_testset, track_distance, write_testset
+from agileflight.tracks.testset import TOLERANCE, TestSet, build_testset, load_testset, track_distance
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,6 @@ def test_write_and_load_testset(tmp_path, testset):
     assert loaded.names == testset.names and loaded.seed == 0
     assert loaded.tracks[30].positions.tolist() == testset.tracks[30].positions.tolist()
     assert main(["tracks", "check", str(out), "-q"]) == 0
-    _ = write_testset  # the command wraps it
 
 
 def test_stack_tracks_pads_with_the_last_gate():

@@ -1,4 +1,7 @@
-"""Track generation speed: valid tracks per second on one core, and the acceptance rate."""
+"""Track generation speed: valid tracks per second on one core, and the acceptance rate.
+
+Wall-clock rate with the process pinned to one CPU, and the rate per CPU-second of this
+process (the same on an idle core; the fair figure when the core is shared)."""
 from __future__ import annotations
 
 import os
@@ -35,20 +38,22 @@ def _bench(kind: str, args) -> dict:
 
     gen = make_generator(kind, args.config)
     gen(args.seed)  # warm-up: imports, first calls
-    rates, acceptance = [], []
+    rates, cpu_rates, acceptance = [], [], []
     seed = args.seed + 1
     for _ in range(args.repeats):
         gen.stats.clear()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for s in range(seed, seed + args.count):
             gen(s)
         rates.append(args.count / (time.perf_counter() - t0))
+        cpu_rates.append(args.count / max(time.process_time() - c0, 1e-9))
         acceptance.append(args.count / gen.stats["attempts"])
         seed += args.count
     rejected = {k.removeprefix("rejected: "): v for k, v in gen.stats.most_common() if k.startswith("rejected: ")}
     return {
         "bench": "tracks", "generator": kind, "tracks_per_s": round(statistics.median(rates), 1),
-        "tracks_per_s_min": round(min(rates), 1), "acceptance_rate": round(statistics.median(acceptance), 4),
+        "tracks_per_s_min": round(min(rates), 1), "tracks_per_cpu_s": round(statistics.median(cpu_rates), 1),
+        "acceptance_rate": round(statistics.median(acceptance), 4),
         "attempts_per_track": round(1 / statistics.median(acceptance), 1), "count": args.count,
         "repeats": args.repeats, "last_repeat_rejections": rejected,
     }
@@ -65,11 +70,11 @@ def run(args) -> list[dict]:
         from rich.table import Table
 
         table = Table(title=f"track generation, one core (cpu {cpu}), median of {args.repeats} x {args.count} tracks")
-        for col in ("generator", "valid tracks/s", "slowest repeat", "acceptance", "attempts/track"):
+        for col in ("generator", "valid tracks/s", "slowest repeat", "per CPU-second", "acceptance", "attempts/track"):
             table.add_column(col, justify="left" if col == "generator" else "right")
         for r in rows:
             table.add_row(r["generator"], f"{r['tracks_per_s']:.1f}", f"{r['tracks_per_s_min']:.1f}",
-                          f"{r['acceptance_rate']:.1%}", f"{r['attempts_per_track']:.1f}")
+                          f"{r['tracks_per_cpu_s']:.1f}", f"{r['acceptance_rate']:.1%}", f"{r['attempts_per_track']:.1f}")
         con = Console(highlight=False)
         con.print(table)
         for r in rows:

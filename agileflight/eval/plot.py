@@ -15,10 +15,10 @@ def plot_trajectories(track: Track, traj: np.ndarray, crashed: np.ndarray, summa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from agileflight.tracks.plot import _draw_top
+    from agileflight.tracks.plot import draw_top
 
     fig, ax = plt.subplots(figsize=(6, 5), dpi=120)
-    _draw_top(ax, track, 0.2)
+    draw_top(ax, track, 0.25)
     for k in range(traj.shape[1]):
         xy = traj[:, k, :2]
         # drop the frozen tail after a run ended

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agileflight.config import ConfigError, load_yaml
+from agileflight.config import ConfigError
 from agileflight.tracks.track import Track
 
 POS_DECIMALS = 6
@@ -82,16 +82,18 @@ def track_from_dict(d: dict, where: str = "track", default_name: str | None = No
     name = d.get("name", default_name)
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{where}: name: expected a non-empty string, got {name!r}")
-    for key in ("gate_size", "bounds", "gates"):
+    def need(key: str):
         if key not in d:
             raise ConfigError(f"{where}: {key}: missing")
-    gate_size = _number(d["gate_size"], f"{where}: gate_size")
+        return d[key]
+
+    gate_size = _number(need("gate_size"), f"{where}: gate_size")
     if gate_size <= 0:
         raise ConfigError(f"{where}: gate_size: must be > 0, got {gate_size}")
-    bounds = np.array(_vector(d["bounds"], 6, f"{where}: bounds"))
+    bounds = np.array(_vector(need("bounds"), 6, f"{where}: bounds"))
     if np.any(bounds[:3] >= bounds[3:]):
         raise ConfigError(f"{where}: bounds: expected [xmin, ymin, zmin, xmax, ymax, zmax] with min < max")
-    gates = d["gates"]
+    gates = need("gates")
     if not isinstance(gates, list) or len(gates) < 2:
         raise ConfigError(f"{where}: gates: expected a list of at least 2 gates")
     positions, yaws = [], []
@@ -159,7 +161,20 @@ def _plain(v: Any) -> Any:
     return v
 
 
+def _num(x: float) -> str:
+    """A float as YAML reads it back exactly (PyYAML needs a '.' in 1.0e-06)."""
+    r = repr(float(x))
+    return r.replace("e", ".0e") if "e" in r and "." not in r else r
+
+
 def _flow(v: Any) -> str:
+    """Flow-style YAML; numbers and lists of numbers by hand (safe_dump is slow for splines)."""
+    if isinstance(v, float):
+        return _num(v)
+    if isinstance(v, list) and all(isinstance(x, float) for x in v):
+        return "[" + ", ".join(map(_num, v)) + "]"
+    if isinstance(v, dict) and set(v) <= {"position", "yaw_deg"}:
+        return "{" + ", ".join(f"{k}: {_flow(x)}" for k, x in v.items()) + "}"
     text = yaml.safe_dump(v, default_flow_style=True, width=10_000, sort_keys=False)
     return text.removesuffix("\n...\n").strip()  # a scalar document ends with "..."
 
@@ -190,6 +205,23 @@ def save_track(track: Track, path: str | Path, header: str = "") -> Path:
 
 
 # ---------------------------------------------------------------- reading
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml: 6x faster on spline points
+
+
+def read_yaml(path: str | Path) -> dict:
+    """A YAML mapping from a file; errors name the file (as config.load_yaml, but faster)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such file")
+    try:
+        data = yaml.load(path.read_text(), Loader=_LOADER)
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML: {e}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
 def is_uzh(data: dict) -> bool:
     """UZH files keep gates as a mapping Gate1..GateN (and N); ours as a list."""
     return isinstance(data.get("gates"), dict)
@@ -198,7 +230,7 @@ def is_uzh(data: dict) -> bool:
 def load_track(path: str | Path) -> Track:
     """A track file in this project's format, or in UZH's (detected, see `import_uzh`)."""
     path = Path(path)
-    data = load_yaml(path)
+    data = read_yaml(path)
     if is_uzh(data):
         return import_uzh(path)
     track = track_from_dict(data, str(path), default_name=path.stem)
@@ -232,7 +264,7 @@ def import_uzh(path: str | Path, convention: str = "auto", gate_size: float | No
     `render_offset`/`goal_pos`.
     """
     path = Path(path)
-    data = load_yaml(path)
+    data = read_yaml(path)
     where = str(path)
     gates = data.get("gates")
     if not isinstance(gates, dict):

@@ -4,8 +4,8 @@ from __future__ import annotations
 import glob as globlib
 from pathlib import Path
 
-from agileflight.config import ConfigError, config_path, load_yaml
-from agileflight.tracks.io import load_track
+from agileflight.config import ConfigError, config_path
+from agileflight.tracks.io import load_track, read_yaml
 from agileflight.tracks.track import Track
 
 NOT_TRACKS = {"generator"}  # other YAML files that live beside the tracks
@@ -28,7 +28,7 @@ def load_library_track(name: str) -> Track:
 
 def _is_track_file(path: Path) -> bool:
     try:
-        return "gates" in load_yaml(path)
+        return "gates" in read_yaml(path)
     except ConfigError:
         return True  # let load_track report what is wrong with it
 

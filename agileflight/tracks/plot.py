@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ def _reference_path(track: Track) -> tuple[np.ndarray, bool]:
     return pts[1:].reshape(-1, 3), False
 
 
-def _draw_top(ax, track: Track, frame_width: float) -> None:
+def draw_top(ax, track: Track, frame_width: float) -> None:
     b = track.bounds
     ax.add_patch(_rect(b[0], b[1], b[3] - b[0], b[4] - b[1], ls="-", ec="0.3"))
     path, is_spline = _reference_path(track)
@@ -47,7 +48,7 @@ def _draw_top(ax, track: Track, frame_width: float) -> None:
     ax.tick_params(labelsize=6)
 
 
-def _draw_side(ax, track: Track, frame_width: float) -> None:
+def draw_side(ax, track: Track, frame_width: float) -> None:
     b = track.bounds
     ax.add_patch(_rect(b[0], b[2], b[3] - b[0], b[5] - b[2], ls="-", ec="0.3"))
     path, is_spline = _reference_path(track)
@@ -90,17 +91,26 @@ def plot_tracks(tracks: list[Track], out: str | Path, cols: int | None = None,
     aspect_top = (b[4] - b[1] + 1) / (b[3] - b[0] + 1)
     aspect_side = (b[5] - b[2] + 1.2) / (b[3] - b[0] + 1)
     cell_w = 4.2
-    fig = plt.figure(figsize=(cell_w * cols, cell_w * (aspect_top + aspect_side + 0.25) * rows), dpi=110)
-    grid = fig.add_gridspec(rows * 2, cols, height_ratios=[aspect_top, aspect_side] * rows, hspace=0.35, wspace=0.15)
+    row_h = cell_w * (aspect_top + aspect_side) * 1.08 + 0.45  # the views, their gap and a title
+    legend = textwrap.wrap(
+        "Top view (x-y) above side view (x-z), metres. Gate: bar across the opening, arrow along the pass "
+        "direction, red = gate 0. Green: start pose. Blue: the spline; dashed grey: a smooth path through the gates.",
+        width=int(70 * cols))
+    head, foot = (0.45 if title else 0.1), 0.15 + 0.16 * len(legend)
+    height = row_h * rows + head + foot
+    fig = plt.figure(figsize=(cell_w * cols, height), dpi=110)
+    grid = fig.add_gridspec(rows * 2, cols, height_ratios=[aspect_top, aspect_side] * rows, hspace=0.3, wspace=0.15,
+                            top=1 - head / height, bottom=foot / height, left=0.03, right=0.99)
     for k, track in enumerate(tracks):
         r, c = divmod(k, cols)
         top = fig.add_subplot(grid[2 * r, c])
         side = fig.add_subplot(grid[2 * r + 1, c])
-        _draw_top(top, track, frame_width)
-        _draw_side(side, track, frame_width)
+        draw_top(top, track, frame_width)
+        draw_side(side, track, frame_width)
         top.set_title(f"{track.name} ({track.num_gates} gates)", fontsize=8)
     if title:
-        fig.suptitle(title, fontsize=11)
+        fig.suptitle(title, fontsize=11, y=1 - 0.12 / height)
+    fig.text(0.5, 0.04 / height, "\n".join(legend), ha="center", va="bottom", fontsize=7, color="0.3")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, bbox_inches="tight")

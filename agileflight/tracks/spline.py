@@ -19,15 +19,14 @@ from scipy.interpolate import BSpline, splprep
 from agileflight.config import require
 from agileflight.tracks import geometry
 from agileflight.tracks.errors import TrackGenerationError
-from agileflight.tracks.io import POS_DECIMALS, SPLINE_DECIMALS, quantize
+from agileflight.tracks.io import POS_DECIMALS, quantize
 from agileflight.tracks.track import Track
 from agileflight.tracks.validate import CheckConfig, first_failure
 
 __all__ = ["SplineGeneratorConfig", "generate_spline_track", "TrackGenerationError"]
 
 # The paper's constraint set C plus ours (curvature is the paper's "dynamic feasibility").
-# Gate altitude holds by construction (the clamp). Gate checks run before the spline is
-# sampled: most candidates fail them, and they are cheap.
+# Gate altitude holds by construction (the clamp).
 GATE_CHECKS = ["gate spacing", "gates in padded bounds", "start in bounds"]
 SPLINE_CHECKS = ["spline curvature", "spline in bounds", "consecutive gates reachable", "path clear of frames"]
 ACCEPTANCE = GATE_CHECKS + SPLINE_CHECKS
@@ -53,7 +52,7 @@ class SplineGeneratorConfig:
     start_distance: float = 2.0         # start this far behind gate 0 [m]
     max_attempts: int = 1000            # M
     point_tries: int = 50               # draws per control point before the attempt fails
-    arc_length_samples: int = 512       # quadrature nodes for the arc length
+    arc_length_samples: int = 256       # trapezoid nodes of the arc-length integral
     spline_points: int = 256            # stored spline samples (equal arc length)
 
     def __post_init__(self) -> None:
@@ -171,6 +170,24 @@ def build_track(positions, yaws, spline, cfg: SplineGeneratorConfig, name: str) 
 
 
 # ---------------------------------------------------------------- the loop
+def _gate_failure(pos: np.ndarray, yaw: np.ndarray, spline_length: float, cfg: SplineGeneratorConfig) -> str | None:
+    """GATE_CHECKS on the raw candidate, before it becomes a Track: most attempts end here,
+    so this stays cheap. Rounding to the file's precision moves a gate by < 1e-6 m, inside
+    the validator's tolerance, so a candidate passing here passes `check_track` too."""
+    if spline_length < len(pos) * cfg.gate_spacing_min:  # a chord is shorter than its arc
+        return "gate spacing"
+    if geometry.pairwise_min_distance(pos)[0] < cfg.gate_spacing_min:
+        return "gate spacing"
+    b, p = np.asarray(cfg.bounds), cfg.boundary_padding
+    xy = pos[:, :2]
+    if (xy < b[:2] + p).any() or (xy > b[3:5] - p).any():
+        return "gates in padded bounds"
+    start = pos[0] - cfg.start_distance * geometry.yaw_direction(yaw[0])
+    if (start < b[:3]).any() or (start > b[3:]).any():
+        return "start in bounds"
+    return None
+
+
 def generate_spline_track(cfg: SplineGeneratorConfig, rng: np.random.Generator, name: str = "spline",
                           stats: Counter | None = None) -> Track:
     """One valid spline track, or TrackGenerationError after cfg.max_attempts attempts.
@@ -188,10 +205,10 @@ def generate_spline_track(cfg: SplineGeneratorConfig, rng: np.random.Generator, 
         spl = fit_spline(ctrl, cfg)
         table = arc_length_table(spl, cfg.arc_length_samples)
         pos, yaw, _ = place_gates(spl, n_gates, cfg, table)
-        track = build_track(pos, yaw, None, cfg, name)
-        failed = first_failure(track, checks, GATE_CHECKS)
+        failed = _gate_failure(pos, yaw, float(table[1][-1]), cfg)
         if failed is None:
-            track.spline = np.round(spline_samples(spl, table, cfg.spline_points), SPLINE_DECIMALS) + 0.0
+            samples = spline_samples(spl, table, cfg.spline_points)
+            track = build_track(pos, yaw, samples, cfg, name)
             failed = first_failure(track, checks, SPLINE_CHECKS)
         if failed is None:
             track.meta = {"generator": "spline", "attempts": attempt, "smoothing": cfg.smoothing,

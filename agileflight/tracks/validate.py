@@ -21,7 +21,7 @@ from agileflight.config import require
 from agileflight.tracks import geometry
 from agileflight.tracks.track import Track
 
-_EPS = 1e-6  # metres; hand-written tracks sit exactly on limits (SplitS: 1.05 m gates)
+_EPS = 1e-5  # [m] hand-written tracks sit exactly on limits (SplitS: 1.05 m gates); covers file rounding
 
 
 @dataclass
@@ -127,7 +127,8 @@ def _spline_in_bounds(t: Track, c: CheckConfig) -> CheckResult:
         p = t.spline[k]
         return CheckResult("spline in bounds", False,
                            f"spline leaves the bounds less {c.clearance:g} m at ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f})")
-    return CheckResult("spline in bounds", True, f"{c.clearance:g} m inside the bounds")
+    margin = float(np.min(np.concatenate([t.spline - t.bounds[:3], t.bounds[3:] - t.spline])))
+    return CheckResult("spline in bounds", True, f"comes {margin:.2f} m close to the bounds (>= {c.clearance:g} m)")
 
 
 def reference_segments(t: Track, samples: int = 32) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -19,7 +19,7 @@ spline:                           # the informed generator (paper's Algorithm)
   start_distance: 2.0             # start this far behind gate 0 [m]
   max_attempts: 1000              # M
   point_tries: 50                 # draws per control point before an attempt gives up
-  arc_length_samples: 512         # trapezoid nodes of the arc-length integral
+  arc_length_samples: 256         # trapezoid nodes of the arc-length integral (periodic: converges fast)
   spline_points: 256              # spline samples stored with the track (equal arc length)
 
 uniform:                          # the ablation baseline: uniform gates, same spacing/bounds checks

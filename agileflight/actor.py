@@ -1,0 +1,148 @@
+"""What a worker computes: its slots of the racing task, stepped by a copy of the actor.
+
+`ActorCore` is the body of a worker's loop without the network: it takes weights
+(`load_weights`, PPO.policy_state() as the learner sends it) and tracks for its slots
+(`assign`), and `collect()` returns one rollout of all its slots with the behaviour
+log-probabilities and the acting policy version, each slot's cumulative rollout reward (the
+task manager's input, as in the in-process trainer) and the finished episodes. The services
+layer (services/worker.py) only moves these in and out of messages.
+
+Slots: the task manager numbers slots across the cluster; a worker holds `num_slots` of them,
+local index j <-> global slot `slots[j]`, each with the task id of its current track (echoed
+with its return so that a value earned on a track that was switched meanwhile is dropped).
+
+Policy lag: with `max_policy_lag` L a worker acts at most L + 1 rollouts with one version
+(`may_collect`); then it waits for newer weights. L = 0 is the synchronous loop: act, send,
+wait for the update.
+"""
+from __future__ import annotations
+
+import time
+import zlib
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from agileflight.envs.racing import RacingEnv
+from agileflight.rl.ppo import PPO, Rollout
+from agileflight.tracks.track import Track
+from agileflight.train import EpisodeStats, TrainConfig, collect
+
+
+def worker_seed(base: int, worker: str) -> int:
+    """A worker's own seed: the run's seed mixed with its name (stable across restarts)."""
+    return (int(base) * 1_000_003 + zlib.crc32(worker.encode())) % (2 ** 31)
+
+
+@dataclass
+class Collected:
+    rollout: Rollout
+    slots: np.ndarray  # [N] global slot numbers
+    task_ids: np.ndarray  # [N] task each slot flew during the rollout
+    returns: np.ndarray  # [N] float64 cumulative rollout reward per slot
+    episodes: dict  # finished-episode lists (EpisodeStats fields)
+    summary: dict  # counts over the rollout
+    collect_s: float
+
+
+@dataclass
+class ActorCore:
+    cfg: TrainConfig
+    num_slots: int
+    seed: int = 0
+    device: str = "cpu"
+    env: RacingEnv | None = None
+    slots: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    task_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    epoch: str = ""
+    has_weights: bool = False
+    rollouts_this_version: int = 0
+    ignored_slots: int = 0
+
+    def __post_init__(self) -> None:
+        if self.num_slots < 1:
+            raise ValueError(f"a worker needs at least one slot, got {self.num_slots}")
+        torch.manual_seed(self.seed)
+        self.ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, self.cfg.ppo, self.device)
+        self.obs: torch.Tensor | None = None
+
+    # ------------------------------------------------------------------ weights
+    @property
+    def version(self) -> int:
+        return self.ppo.version
+
+    def actor_shapes(self) -> dict[str, tuple[int, ...]]:
+        """{name: shape} of the actor: what incoming weights must match."""
+        return {k: tuple(v.shape) for k, v in self.ppo.actor.state_dict().items()}
+
+    def wants(self, version: int, epoch: str) -> bool:
+        """Whether weights of (version, epoch) replace ours: newer, or from a new learner life."""
+        return not self.has_weights or epoch != self.epoch or version > self.ppo.version
+
+    def load_weights(self, state: dict, epoch: str) -> None:
+        self.ppo.load_policy_state(state)
+        self.epoch = epoch
+        self.has_weights = True
+        self.rollouts_this_version = 0
+
+    def may_collect(self) -> bool:
+        """Ready, and fewer than max_policy_lag + 1 rollouts acted with the current version."""
+        return self.ready and self.rollouts_this_version <= self.cfg.cluster.max_policy_lag
+
+    # ------------------------------------------------------------------ tracks
+    @property
+    def ready(self) -> bool:
+        return self.has_weights and self.env is not None
+
+    def assign(self, slots, task_ids, tracks: list[Track], full: bool) -> int:
+        """Take tracks for slots. full: these are all our slots (first assignment, or the task
+        manager reassigned us). Returns how many slots changed; slots not ours are ignored."""
+        slots = np.asarray(slots, np.int64)
+        task_ids = np.asarray(task_ids, np.int64)
+        if full:
+            if len(slots) != self.num_slots:
+                raise ValueError(f"assignment of {len(slots)} slots for a worker of {self.num_slots}")
+            self.slots, self.task_ids = slots.copy(), task_ids.copy()
+            if self.env is None:
+                self.env = RacingEnv(self.cfg.env, list(tracks), self.device, seed=self.seed)
+                self.obs = self.env.reset()
+            else:
+                self.env.set_tracks(list(range(self.num_slots)), list(tracks))
+                self.obs = self.env._obs
+            return len(slots)
+        if self.env is None:
+            raise ValueError("a partial assignment before the first full one")
+        where = {int(s): j for j, s in enumerate(self.slots)}
+        local, new_tracks = [], []
+        for s, tid, t in zip(slots.tolist(), task_ids.tolist(), tracks):
+            j = where.get(s)
+            if j is None:
+                self.ignored_slots += 1
+                continue
+            local.append(j)
+            new_tracks.append(t)
+            self.task_ids[j] = tid
+        if local:
+            self.env.set_tracks(local, new_tracks)
+            self.obs = self.env._obs
+        return len(local)
+
+    # ------------------------------------------------------------------ acting
+    def collect(self) -> Collected:
+        """One rollout of cfg.rollout_steps from every slot with the current actor."""
+        if not self.ready:
+            raise RuntimeError("collect() before weights and tracks arrived")
+        t0 = time.perf_counter()
+        stats = EpisodeStats()
+        task_ids = self.task_ids.copy()
+        rollout, self.obs = collect(self.env, self.ppo, self.obs, self.cfg.rollout_steps, stats)
+        returns = rollout.rewards.sum(0).to(torch.float64).numpy()
+        self.rollouts_this_version += 1
+        episodes = {"returns": stats.returns, "gates": stats.gates, "laps": stats.laps,
+                    "crashed": stats.crashed, "success": stats.success, "lap_times": stats.best}
+        n = len(stats.returns)
+        summary = {"episodes": n, "success": float(sum(stats.success)), "crashed": float(sum(stats.crashed)),
+                   "laps": float(sum(stats.laps)), "gates": float(sum(stats.gates)),
+                   "return_sum": float(sum(stats.returns))}
+        return Collected(rollout, self.slots.copy(), task_ids, returns, episodes, summary, time.perf_counter() - t0)

@@ -1,0 +1,324 @@
+"""What the learner computes: batches of rollouts -> PPO updates -> weights and checkpoints.
+
+`LearnerCore` is the learner service without the network. Rollouts come in (`offer`), each
+with the worker that sent it, the policy version that acted and the learner life (`epoch`)
+whose weights it used. A sample older than `cluster.max_policy_lag` versions, or from a
+previous learner life, is dropped and counted; the accepted ones wait in the batch.
+
+When is a batch complete (`ready`)?
+- every worker that is alive and has produced in this learner life has delivered a rollout
+  to the batch (with max_policy_lag 0 this is the paper's Algorithm 1 over all the cluster's
+  slots: one rollout of every slot with the current policy, then one update), or
+- the batch holds `batch_steps` env-steps (asynchronous default: num_envs x rollout_steps), or
+- the oldest rollout in it waited `batch_timeout_s` (a worker stopped delivering).
+
+Then `update()` joins the batch (Rollout.cat), runs PPO.update, and writes one metrics line.
+Checkpoints have the in-process trainer's format (`Trainer.checkpoint_payload`), so
+`agileflight eval --checkpoint` reads them; a learner restarted on the same run directory
+resumes from the latest one with its version, env steps, optimizer and normalizer.
+"""
+from __future__ import annotations
+
+import collections
+import dataclasses
+import json
+import math
+import os
+import statistics
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+
+from agileflight.config import to_dict
+from agileflight.envs.racing import RacingEnv
+from agileflight.rl.checkpoint import CheckpointStore, load_checkpoint
+from agileflight.rl.ppo import PPO, Rollout
+from agileflight.train import EpisodeStats, TrainConfig
+
+
+def hover_action(cfg: TrainConfig) -> torch.Tensor:
+    """The actor's initial mean: hover thrust of the nominal model, zero body rates."""
+    from agileflight.sim.model import Randomization
+    from agileflight.sim.simulator import Simulator
+
+    sim_cfg = dataclasses.replace(cfg.env.sim, compile=False, randomization=Randomization())
+    sim = Simulator(sim_cfg, 1, "cpu", seed=cfg.seed)
+    a = torch.zeros(RacingEnv.act_dim)
+    a[0] = float((2.0 * sim.params.hover_thrust() / sim.params.thrust_max - 1.0).mean())
+    return a
+
+
+def training_metric(ep: dict) -> float | None:
+    """The in-process trainer's "best" metric over a window of episodes (None: no episode)."""
+    if not ep["episodes"]:
+        return None
+    lap = ep["lap_time_mean"]
+    return ep["success_rate"] * (1.0 / lap if lap == lap else 0.0) + 1e-3 * ep["ep_gates"]
+
+
+@dataclass
+class _Item:
+    rollout: Rollout
+    worker: str
+    received: float
+    lag: int
+
+
+class LearnerCore:
+    def __init__(self, cfg: TrainConfig, run_dir: str | Path, resume: bool = True, log=print) -> None:
+        self.cfg = cfg
+        self.ccfg = cfg.cluster
+        self.log = log
+        torch.manual_seed(cfg.seed)
+        self.dir = Path(run_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.store = CheckpointStore(self.dir / "checkpoints", keep=cfg.keep_checkpoints)
+        self.ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, cfg.ppo, cfg.device, hover_action(cfg))
+        self.epoch = uuid.uuid4().hex[:12]  # this learner life: rollouts acted by another's weights are dropped
+        self.env_steps = 0
+        self.iteration = 0
+        self.wall_before = 0.0
+        self.best_metric = -math.inf
+        self._best_pending = False
+        self.resumed_from: str | None = None
+        latest = self.store.path("latest")
+        if resume and latest.exists():
+            ckpt = load_checkpoint(latest)
+            self.ppo.load_state_dict(ckpt["ppo"])
+            self.env_steps = int(ckpt["env_steps"])
+            self.iteration = int(ckpt["iteration"])
+            self.wall_before = float(ckpt.get("wall_s", 0.0))
+            bm = ckpt.get("best_metric")
+            self.best_metric = -math.inf if bm is None else float(bm)
+            if ckpt.get("torch_rng") is not None:
+                torch.set_rng_state(ckpt["torch_rng"])
+            self.resumed_from = str(latest)
+        (self.dir / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+        self._t0 = time.time()
+        self.metrics_path = self.dir / "metrics.jsonl"
+
+        # the batch being gathered
+        self.batch: list[_Item] = []
+        self._batch_eps: list[dict] = []  # finished episodes of the batch's rollouts
+        self.live: set[str] = set()  # workers whose liveliness token is up
+        self.producers: set[str] = set()  # workers that delivered in this life
+        # counters
+        self.lag_hist: collections.Counter = collections.Counter()
+        self.dropped: collections.Counter = collections.Counter()  # stale, epoch, done
+        self.rollouts_in = 0
+        self.window = EpisodeStats()  # episodes since the last metric window (for "best")
+        self._window_t = time.time()
+        self.last_update: dict = {}
+        self.last_episodes: dict = {}
+        self.last_checkpoint: dict | None = None
+        self._rate = collections.deque(maxlen=20)  # (time, env_steps) after each update
+        self._rate.append((time.time(), self.env_steps))
+        self.latency = collections.deque(maxlen=200)  # publish -> receive [s]
+        self.sizes = collections.deque(maxlen=200)  # bytes per rollout
+        self.per_worker: dict[str, dict] = {}
+        self.time = collections.Counter()  # seconds: update, decode, publish, checkpoint
+        self._last_batch_t = time.time()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def version(self) -> int:
+        return self.ppo.version
+
+    @property
+    def finished(self) -> bool:
+        return self.env_steps >= self.cfg.total_env_steps
+
+    def policy_state(self) -> dict:
+        return self.ppo.policy_state()
+
+    def checkpoint_payload(self) -> dict:
+        return {"ppo": self.ppo.state_dict(), "config": to_dict(self.cfg), "env_steps": self.env_steps,
+                "iteration": self.iteration, "wall_s": self.wall_before + (time.time() - self._t0),
+                "tasks": None, "torch_rng": torch.get_rng_state(), "env_rng": None,
+                "best_metric": None if self.best_metric == -math.inf else self.best_metric,
+                "kind": "agileflight-cluster"}
+
+    def save(self) -> Path:
+        t0 = time.perf_counter()
+        best = self._best_pending
+        self._best_pending = False
+        path = self.store.save(self.checkpoint_payload(), self.version, metric=self.best_metric if best else None)
+        self.last_checkpoint = {"version": self.version, "path": str(path), "time": time.time(),
+                                "env_steps": self.env_steps, "best_version": self.store.index.get("best"),
+                                "best_metric": self.store.index.get("best_metric")}
+        self.time["checkpoint"] += time.perf_counter() - t0
+        return path
+
+    def checkpoint_path(self, which: str | int) -> Path:
+        return self.store.path(which)
+
+    # ------------------------------------------------------------------ workers
+    def set_live(self, workers) -> None:
+        self.live = set(workers)
+
+    def worker_joined(self, worker: str) -> None:
+        self.live.add(worker)
+
+    def worker_left(self, worker: str) -> None:
+        self.live.discard(worker)
+        self.producers.discard(worker)
+
+    # ------------------------------------------------------------------ intake
+    def offer(self, msg) -> str:
+        """Take a decoded rollout (messages.RolloutMessage): 'accepted', or why it was dropped
+        ('stale': older than max_policy_lag, 'epoch': acted by a previous learner's weights,
+        'done': training is finished). A version from the future raises MessageError."""
+        from agileflight.messages import check_version
+
+        now = time.time()
+        self.rollouts_in += 1
+        w = self.per_worker.setdefault(msg.worker, {"rollouts": 0, "accepted": 0, "last_seen": now, "timing": {}})
+        w["rollouts"] += 1
+        w["last_seen"] = now
+        w["timing"] = dict(msg.timing)
+        w["slots"] = int(msg.rollout.obs.shape[1])
+        self.latency.append(max(0.0, now - msg.sent_at))
+        self.sizes.append(msg.size)
+        if self.finished:
+            self.dropped["done"] += 1
+            return "done"
+        if msg.epoch != self.epoch:
+            self.dropped["epoch"] += 1
+            return "epoch"
+        lag = check_version(msg.version, self.version)
+        self.producers.add(msg.worker)
+        self.live.add(msg.worker)
+        if lag > self.ccfg.max_policy_lag:
+            self.dropped["stale"] += 1
+            return "stale"
+        self.batch.append(_Item(msg.rollout, msg.worker, now, lag))
+        w["accepted"] += 1
+        ep = msg.episodes
+        self.window.returns += ep["ep_return"].tolist()
+        self.window.gates += ep["ep_gates"].tolist()
+        self.window.laps += ep["ep_laps"].tolist()
+        self.window.crashed += ep["ep_crashed"].tolist()
+        self.window.success += ep["ep_success"].tolist()
+        self.window.best += ep["lap_times"].tolist()
+        self._batch_eps.append(ep)
+        return "accepted"
+
+    @property
+    def batch_steps(self) -> int:
+        return sum(i.rollout.num_steps for i in self.batch)
+
+    def target_steps(self) -> int:
+        if self.ccfg.batch_steps:
+            return self.ccfg.batch_steps
+        return 0 if self.ccfg.max_policy_lag == 0 else self.cfg.num_envs * self.cfg.rollout_steps
+
+    def ready(self, now: float | None = None) -> bool:
+        if not self.batch or self.finished:
+            return False
+        now = time.time() if now is None else now
+        target = self.target_steps()
+        if target and self.batch_steps >= target:
+            return True
+        waiting_for = (self.producers & self.live) - {i.worker for i in self.batch}
+        if not waiting_for:
+            return True
+        return now - self.batch[0].received >= self.ccfg.batch_timeout_s
+
+    # ------------------------------------------------------------------ update
+    def update(self) -> dict:
+        """One PPO update on the batch; returns the metrics line (also written to metrics.jsonl)."""
+        t0 = time.perf_counter()
+        items, self.batch = self.batch, []
+        eps, self._batch_eps = self._batch_eps, []
+        steps_t = {i.rollout.obs.shape[0] for i in items}
+        if len(steps_t) > 1:  # cannot happen with one config; keep the most common length
+            common = collections.Counter(i.rollout.obs.shape[0] for i in items).most_common(1)[0][0]
+            items = [i for i in items if i.rollout.obs.shape[0] == common]
+        rollout = Rollout.cat([i.rollout for i in items])
+        n = rollout.num_steps
+        lags = [i.lag for i in items]
+        for lag in lags:
+            self.lag_hist[lag] += 1
+        self.env_steps += n
+        self.ppo.set_progress(min(1.0, self.env_steps / self.cfg.total_env_steps))
+        upd = self.ppo.update(rollout)
+        self.iteration += 1
+        dt = time.perf_counter() - t0
+        self.time["update"] += dt
+
+        now = time.time()
+        prev_t, prev_steps = self._rate[-1]
+        self._rate.append((now, self.env_steps))
+        ep = EpisodeStats()
+        for e in eps:
+            ep.returns += e["ep_return"].tolist()
+            ep.gates += e["ep_gates"].tolist()
+            ep.laps += e["ep_laps"].tolist()
+            ep.crashed += e["ep_crashed"].tolist()
+            ep.success += e["ep_success"].tolist()
+            ep.best += e["lap_times"].tolist()
+        self.last_episodes = ep.summary()
+        record = {"iteration": self.iteration, "version": self.version, "env_steps": self.env_steps,
+                  "time": now, "wall_s": round(self.wall_before + now - self._t0, 3),
+                  "env_steps_per_s": n / max(now - prev_t, 1e-9), "batch_steps": n, "rollouts": len(items),
+                  "workers": len({i.worker for i in items}), "lag_mean": float(np.mean(lags)), "lag_max": max(lags),
+                  "update_s": dt, **self.last_episodes, **upd}
+        self.last_update = record
+        self._last_batch_t = now
+        with self.metrics_path.open("a") as f:
+            f.write(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                                for k, v in record.items()}) + "\n")
+        # the trainer's "best": a window of log_every_s of episodes
+        if now - self._window_t >= self.cfg.log_every_s or self.finished:
+            summary = self.window.summary()
+            metric = training_metric(summary)
+            if metric is not None and metric > self.best_metric:
+                self.best_metric = metric
+                self._best_pending = True
+            self.window.clear()
+            self._window_t = now
+        return record
+
+    def should_checkpoint(self) -> bool:
+        return self.iteration % self.cfg.checkpoint_every == 0 or self.finished
+
+    # ------------------------------------------------------------------ status
+    def env_steps_per_s(self) -> float:
+        if len(self._rate) < 2:
+            return 0.0
+        (t0, s0), (t1, s1) = self._rate[0], self._rate[-1]
+        return (s1 - s0) / max(t1 - t0, 1e-9)
+
+    def status(self) -> dict:
+        now = time.time()
+        lat = sorted(self.latency)
+        upd = self.last_update
+        return {
+            "run": self.cfg.run, "epoch": self.epoch, "version": self.version, "iteration": self.iteration,
+            "env_steps": self.env_steps, "total_env_steps": self.cfg.total_env_steps,
+            "env_steps_per_s": self.env_steps_per_s(), "finished": self.finished,
+            "max_policy_lag": self.ccfg.max_policy_lag, "resumed_from": self.resumed_from,
+            "uptime_s": now - self._t0, "wall_s": self.wall_before + now - self._t0,
+            "losses": {k: upd.get(k) for k in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac",
+                                                "lr", "action_std", "update_s")},
+            "episodes": self.last_episodes,
+            "checkpoint": self.last_checkpoint,
+            "lag_histogram": {str(k): v for k, v in sorted(self.lag_hist.items())},
+            "dropped": dict(self.dropped),
+            "rollouts_in": self.rollouts_in,
+            "batch": {"rollouts": len(self.batch), "steps": self.batch_steps, "target_steps": self.target_steps(),
+                      "waiting_for": sorted((self.producers & self.live) - {i.worker for i in self.batch})},
+            "workers": {w: {"rollouts": d["rollouts"], "accepted": d["accepted"], "slots": d.get("slots"),
+                            "last_seen_s": now - d["last_seen"], "timing": d["timing"], "alive": w in self.live}
+                        for w, d in self.per_worker.items()},
+            "live_workers": sorted(self.live),
+            "latency_ms": {"median": 1e3 * statistics.median(lat) if lat else None,
+                           "p90": 1e3 * lat[int(0.9 * (len(lat) - 1))] if lat else None},
+            "rollout_bytes": statistics.median(self.sizes) if self.sizes else None,
+            "time_s": dict(self.time),
+        }

@@ -1,0 +1,251 @@
+"""What the task manager computes: the training task set shared by all workers' slots.
+
+`TaskManagerCore` is the task manager service without the network. It holds the run's
+`TaskSet` (agileflight/curriculum/taskset.py: tracks, flatness rules, switching) and which
+worker owns which slots:
+
+- `hello(worker, n)`: a worker joins with n slots; it gets free slot numbers (or its own
+  back, if the task manager already knows it), each with a track and a task id.
+- `returns(msg)`: one worker's per-slot cumulative rollout rewards go into `TaskSet.step`
+  (iteration = the acting policy version); the slots that switched get new tracks, to be
+  sent to that worker. A worker the task manager does not know (it lost its state, or freed
+  the worker as dead) is given a fresh full assignment.
+- `alive(worker)` / `gone(worker)`: liveliness. A gone worker's slots are freed and handed to
+  the next worker that joins. `reap()` frees workers that are neither alive nor heard from
+  for `liveliness_grace_s` (after a restart: those whose token did not come back).
+- The whole state (task set with its flatness filters and RNG, ownership) is JSON, written
+  atomically to runs/<run>/task_manager.json at every join/leave and every
+  `task_state_every_s` otherwise; a restarted task manager resumes from it.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from agileflight.curriculum.taskset import TaskSet
+from agileflight.train import TrainConfig, make_taskset
+
+STATE_FILE = "task_manager.json"
+
+
+def make_cluster_taskset(cfg: TrainConfig, log_path: Path | None) -> TaskSet:
+    """The run's task set (as `make_taskset` builds it) with no slot active yet."""
+    base = make_taskset(dataclasses.replace(cfg, num_envs=1), None)
+    tasks = TaskSet(0, base.rule_factory, base.source, log_path=log_path)
+    tasks.rng = base.rng
+    return tasks
+
+
+@dataclasses.dataclass
+class Push:
+    """Tracks to send to a worker: all its slots (full) or the switched ones."""
+
+    worker: str
+    full: bool
+    slots: list[int]
+    task_ids: list[int]
+    tracks: list
+
+
+class TaskManagerCore:
+    def __init__(self, cfg: TrainConfig, run_dir: str | Path, resume: bool = True, log=print) -> None:
+        self.cfg = cfg
+        self.ccfg = cfg.cluster
+        self.log = log
+        self.dir = Path(run_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.state_path = self.dir / STATE_FILE
+        self.tasks = make_cluster_taskset(cfg, self.dir / "tasks.jsonl")
+        self.workers: dict[str, list[int]] = {}
+        self.live: set[str] = set()
+        self.gone_workers: set[str] = set()
+        now = time.time()
+        self.last_contact: dict[str, float] = {}
+        self.started = now
+        self.counts = {"joins": 0, "leaves": 0, "reassigned": 0, "returns": 0, "switch_pushes": 0,
+                       "from_gone": 0, "owner_mismatch": 0}
+        self.last_return: dict[int, float] = {}
+        self.worker_info: dict[str, dict] = {}
+        self.resumed = False
+        if resume and self.state_path.exists():
+            state = json.loads(self.state_path.read_text())
+            self.tasks.load_state_dict(state["tasks"])
+            self.workers = {w: [int(s) for s in slots] for w, slots in state["workers"].items()}
+            self.counts.update(state.get("counts", {}))
+            self.last_return = {int(k): float(v) for k, v in state.get("last_return", {}).items()}
+            self.last_contact = {w: now for w in self.workers}
+            self.resumed = True
+        self._dirty = False
+        self._last_save = 0.0
+        self.saves = 0
+
+    # ------------------------------------------------------------------ membership
+    def _slots_of(self, worker: str) -> Push:
+        slots = self.workers[worker]
+        return Push(worker, True, list(slots), [self.tasks.task_id(s) for s in slots],
+                    [self.tasks.track(s) for s in slots])
+
+    def hello(self, worker: str, n: int) -> Push:
+        """A worker asks for its slots: its own if known with n slots, else n new ones."""
+        now = time.time()
+        self.last_contact[worker] = now
+        self.gone_workers.discard(worker)
+        if worker in self.workers and len(self.workers[worker]) == n:
+            self.tasks.current_tracks()  # fills any slot without a track
+            return self._slots_of(worker)
+        if worker in self.workers:
+            self.tasks.release(self.workers.pop(worker))
+        got = self.tasks.assign(n)
+        self.workers[worker] = [s for s, _ in got]
+        self.counts["joins"] += 1
+        self.log(f"worker {worker} joined with {n} slots: {_ranges(self.workers[worker])}")
+        self.save()
+        return self._slots_of(worker)
+
+    def alive(self, worker: str) -> None:
+        self.live.add(worker)
+        self.gone_workers.discard(worker)
+        self.last_contact[worker] = time.time()
+
+    def gone(self, worker: str) -> list[int]:
+        """The worker's token went: free its slots. Returns them."""
+        self.live.discard(worker)
+        self.gone_workers.add(worker)
+        slots = self.workers.pop(worker, None)
+        if slots is None:
+            return []
+        self.tasks.release(slots)
+        for s in slots:
+            self.last_return.pop(s, None)
+        self.counts["leaves"] += 1
+        self.worker_info.pop(worker, None)
+        self.log(f"worker {worker} left: slots {_ranges(slots)} freed")
+        self.save()
+        return slots
+
+    def reap(self, now: float | None = None) -> list[str]:
+        """Free the workers neither alive nor heard from for liveliness_grace_s."""
+        now = time.time() if now is None else now
+        grace = self.ccfg.liveliness_grace_s
+        out = [w for w in list(self.workers)
+               if w not in self.live and now - self.last_contact.get(w, self.started) > grace]
+        for w in out:
+            self.gone(w)
+        return out
+
+    # ------------------------------------------------------------------ returns
+    def returns(self, msg) -> list[Push]:
+        """One worker's returns (messages.ReturnsMessage); returns what to send back."""
+        w = msg.worker
+        now = time.time()
+        self.counts["returns"] += 1
+        if w in self.gone_workers and w not in self.live:
+            self.counts["from_gone"] += 1
+            return []
+        self.last_contact[w] = now
+        info = self.worker_info.setdefault(w, {"returns": 0})
+        info["returns"] += 1
+        info["version"] = msg.version
+        info["episodes"] = dict(msg.episodes)
+        info["stats"] = dict(msg.stats)
+        info["last"] = now
+        slots = [int(s) for s in msg.slots]
+        if w not in self.workers:
+            # unknown: we lost our state or freed it as dead while it lived -> new slots
+            got = self.tasks.assign(len(slots))
+            self.workers[w] = [s for s, _ in got]
+            self.counts["reassigned"] += 1
+            self.log(f"worker {w} was not known: assigned {_ranges(self.workers[w])}")
+            self.save()
+            return [self._slots_of(w)]
+        if set(slots) != set(self.workers[w]):
+            self.counts["owner_mismatch"] += 1
+            if len(self.workers[w]) != len(slots):
+                self.tasks.release(self.workers.pop(w))
+                got = self.tasks.assign(len(slots))
+                self.workers[w] = [s for s, _ in got]
+                self.save()
+            return [self._slots_of(w)]
+        values = {s: float(v) for s, v in zip(slots, msg.values.tolist())}
+        ids = {s: int(t) for s, t in zip(slots, msg.task_ids.tolist())}
+        for s, v in values.items():
+            self.last_return[s] = v
+        switched = self.tasks.step(msg.version, values, task_ids=ids)
+        self._dirty = True
+        if not switched:
+            return []
+        self.counts["switch_pushes"] += 1
+        s_list = sorted(switched)
+        return [Push(w, False, s_list, [self.tasks.task_id(s) for s in s_list], [switched[s] for s in s_list])]
+
+    # ------------------------------------------------------------------ persistence
+    def state_dict(self) -> dict:
+        return {"version": 1, "tasks": self.tasks.state_dict(), "workers": self.workers,
+                "counts": self.counts, "last_return": {str(k): v for k, v in self.last_return.items()},
+                "time": time.time()}
+
+    def save(self) -> None:
+        tmp = self.state_path.with_name(f".{self.state_path.name}.tmp")
+        with open(tmp, "w") as f:
+            json.dump(self.state_dict(), f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.state_path)
+        self._dirty = False
+        self._last_save = time.time()
+        self.saves += 1
+
+    def maybe_save(self, now: float | None = None) -> bool:
+        now = time.time() if now is None else now
+        if self._dirty and now - self._last_save >= self.ccfg.task_state_every_s:
+            self.save()
+            return True
+        return False
+
+    def close(self) -> None:
+        self.save()
+        self.tasks.close()
+
+    # ------------------------------------------------------------------ status
+    def status(self) -> dict:
+        now = time.time()
+        st = self.tasks.stats()
+        owner = {s: w for w, slots in self.workers.items() for s in slots}
+        slots = []
+        for d in st["slots"]:
+            s = d["slot"]
+            slots.append({**d, "worker": owner.get(s), "last_return": self.last_return.get(s)})
+        return {
+            "run": self.cfg.run, "resumed": self.resumed, "iteration": st["iteration"],
+            "num_slots": st["active_slots"], "free_slots": st["free_slots"], "switches": st["switches"],
+            "tasks_seen": st["tasks_seen"], "tracks_generated": st["tracks_generated"],
+            "stale_returns": st["stale_returns"], "ignored_returns": st["ignored_returns"],
+            "p_switch": st["p_switch"], "source": st["source"], "slots": slots,
+            "workers": {w: {"slots": list(s), "alive": w in self.live,
+                            "last_contact_s": now - self.last_contact.get(w, self.started),
+                            **{k: v for k, v in self.worker_info.get(w, {}).items() if k != "last"}}
+                        for w, s in self.workers.items()},
+            "counts": dict(self.counts), "state_file": str(self.state_path), "saves": self.saves,
+            "last_save_s": now - self._last_save if self._last_save else None,
+            "mean_return": float(np.mean(list(self.last_return.values()))) if self.last_return else None,
+        }
+
+
+def _ranges(slots: list[int]) -> str:
+    """[0, 1, 2, 5] -> '0-2,5'."""
+    out, run = [], []
+    for s in sorted(slots):
+        if run and s == run[-1] + 1:
+            run.append(s)
+            continue
+        if run:
+            out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))
+        run = [s]
+    if run:
+        out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))
+    return ",".join(out)
