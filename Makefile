@@ -23,6 +23,21 @@ venv: $(STAMP)
 test: venv
 	OMP_NUM_THREADS=1 $(BIN)/python -m pytest -q
 
+# A training cluster on this machine: router, learner, task manager and WORKERS workers in the
+# background; logs and pid files under runs/<run>/. `make down` stops it cleanly.
+up: venv
+	$(BIN)/python -m services.launch up --config $(CONFIG) --workers $(WORKERS) --router $(ROUTER)
+
+down:
+	$(BIN)/python -m services.launch down
+
+status: venv
+	$(BIN)/agileflight status --watch --router $(ROUTER)
+
+# N more workers for the running run, on this or another machine (ROUTER=tcp/HOST:7447)
+workers: venv
+	$(BIN)/python -m services.launch workers --count $(N) --router $(ROUTER)
+
 bench: venv
 	$(BIN)/agileflight bench sim
 	$(BIN)/agileflight bench tracks

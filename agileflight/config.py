@@ -129,9 +129,29 @@ def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
     return obj
 
 
-def load(cls: type[T], path: str | Path, overrides: list[str] | None = None) -> T:
-    """Load `cls` from a YAML file, applying `key=value` overrides; errors name the file."""
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def load_config_data(path: str | Path, _seen: tuple = ()) -> dict:
+    """A config file as a mapping; `extends: other.yaml` (relative to the file) is merged under it."""
+    path = Path(path)
     data = load_yaml(path)
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data
+    base_path = (path.parent / parent).resolve()
+    if base_path in _seen:
+        raise ConfigError(f"{path}: extends: {parent} makes a cycle")
+    return _merge(load_config_data(base_path, _seen + (base_path,)), data)
+
+
+def load(cls: type[T], path: str | Path, overrides: list[str] | None = None) -> T:
+    """Load `cls` from a YAML file (with `extends`), applying `key=value` overrides; errors name the file."""
+    data = load_config_data(path)
     apply_overrides(data, overrides or [])
     try:
         return from_dict(cls, data)

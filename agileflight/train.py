@@ -17,7 +17,7 @@ import numpy as np
 import torch
 import yaml
 
-from agileflight.config import ConfigError, from_dict, load_yaml, apply_overrides, require, to_dict
+from agileflight.config import load, require, to_dict
 from agileflight.cluster_config import ClusterConfig
 from agileflight.curriculum.flatness import SwitchingConfig
 from agileflight.envs.racing import EnvConfig, RacingEnv
@@ -70,33 +70,8 @@ class TrainConfig:
         require(self.total_env_steps > 0, "total_env_steps", "must be positive")
 
 
-def _merge(base: dict, over: dict) -> dict:
-    out = dict(base)
-    for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
-def load_config_data(path: str | Path, _seen: tuple = ()) -> dict:
-    """A config file as a mapping; `extends: other.yaml` (relative to the file) is merged under it."""
-    path = Path(path)
-    data = load_yaml(path)
-    parent = data.pop("extends", None)
-    if parent is None:
-        return data
-    base_path = (path.parent / parent).resolve()
-    if base_path in _seen:
-        raise ConfigError(f"{path}: extends: {parent} makes a cycle")
-    return _merge(load_config_data(base_path, _seen + (base_path,)), data)
-
-
 def load_train_config(path: str | Path, overrides: list[str] | None = None) -> TrainConfig:
-    data = load_config_data(path)
-    apply_overrides(data, overrides or [])
-    try:
-        return from_dict(TrainConfig, data)
-    except ConfigError as e:
-        raise ConfigError(f"{path}: {e}") from None
+    return load(TrainConfig, path, overrides)
 
 
 def make_taskset(cfg: TrainConfig, log_path: Path | None):
