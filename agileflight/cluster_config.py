@@ -40,10 +40,10 @@ class ClusterConfig:
     lease_ms: int = 5000
     # messages larger than this are dropped unread [MiB]
     max_message_mb: float = 512.0
-    # rollouts the learner holds undecoded before it drops the oldest
-    rollout_queue: int = 64
+    # rollouts the learner holds undecoded (e.g. during an update) before it drops the oldest [MiB]
+    rollout_queue_mb: float = 4096.0
     # the task manager writes its state at most this often (and at every join/leave) [s]
-    task_state_every_s: float = 10.0
+    task_state_every_s: float = 30.0
     # a restarted task manager frees the slots of workers whose token is not back after this [s]
     liveliness_grace_s: float = 5.0
     # services refresh the status they serve this often [s]
@@ -62,7 +62,7 @@ class ClusterConfig:
         require(self.weights_timeout_s > 0, "cluster.weights_timeout_s", "must be positive")
         require(self.lease_ms >= 500, "cluster.lease_ms", "must be >= 500")
         require(self.max_message_mb > 0, "cluster.max_message_mb", "must be positive")
-        require(self.rollout_queue >= 1, "cluster.rollout_queue", "must be >= 1")
+        require(self.rollout_queue_mb > 0, "cluster.rollout_queue_mb", "must be positive")
         require(self.task_state_every_s > 0, "cluster.task_state_every_s", "must be positive")
         require(self.liveliness_grace_s >= 0, "cluster.liveliness_grace_s", "must be >= 0")
         require(self.status_every_s > 0, "cluster.status_every_s", "must be positive")

@@ -23,7 +23,6 @@ import collections
 import dataclasses
 import json
 import math
-import os
 import statistics
 import time
 import uuid
@@ -188,11 +187,11 @@ class LearnerCore:
             self.dropped["done"] += 1
             return "done"
         if msg.epoch != self.epoch:
+            self._producing(msg.worker)
             self.dropped["epoch"] += 1
             return "epoch"
         lag = check_version(msg.version, self.version)
-        self.producers.add(msg.worker)
-        self.live.add(msg.worker)
+        self._producing(msg.worker)
         if lag > self.ccfg.max_policy_lag:
             self.dropped["stale"] += 1
             return "stale"
@@ -207,6 +206,12 @@ class LearnerCore:
         self.window.best += ep["lap_times"].tolist()
         self._batch_eps.append(ep)
         return "accepted"
+
+    def _producing(self, worker: str) -> None:
+        """A live worker that delivers (even late) is waited for by the next batches; one
+        without a liveliness token never is."""
+        if worker in self.live:
+            self.producers.add(worker)
 
     @property
     def batch_steps(self) -> int:
@@ -263,7 +268,7 @@ class LearnerCore:
             ep.success += e["ep_success"].tolist()
             ep.best += e["lap_times"].tolist()
         self.last_episodes = ep.summary()
-        record = {"iteration": self.iteration, "version": self.version, "env_steps": self.env_steps,
+        record = {"iteration": self.iteration, "version": self.version, "epoch": self.epoch, "env_steps": self.env_steps,
                   "time": now, "wall_s": round(self.wall_before + now - self._t0, 3),
                   "env_steps_per_s": n / max(now - prev_t, 1e-9), "batch_steps": n, "rollouts": len(items),
                   "workers": len({i.worker for i in items}), "lag_mean": float(np.mean(lags)), "lag_max": max(lags),

@@ -4,15 +4,18 @@
 `TaskSet` (agileflight/curriculum/taskset.py: tracks, flatness rules, switching) and which
 worker owns which slots:
 
-- `hello(worker, n)`: a worker joins with n slots; it gets free slot numbers (or its own
-  back, if the task manager already knows it), each with a track and a task id.
+- `hello(worker, n)`: a worker joins with n slots; it gets its own back if the task manager
+  knows it, else the slots nobody owns (with their tracks, task ids and flatness filters:
+  the tasks go on where the last worker left them) and, if that is not enough, new slots
+  with new tracks.
 - `returns(msg)`: one worker's per-slot cumulative rollout rewards go into `TaskSet.step`
   (iteration = the acting policy version); the slots that switched get new tracks, to be
   sent to that worker. A worker the task manager does not know (it lost its state, or freed
   the worker as dead) is given a fresh full assignment.
-- `alive(worker)` / `gone(worker)`: liveliness. A gone worker's slots are freed and handed to
-  the next worker that joins. `reap()` frees workers that are neither alive nor heard from
-  for `liveliness_grace_s` (after a restart: those whose token did not come back).
+- `alive(worker)` / `gone(worker)`: liveliness. A gone worker's slots are freed (owned by
+  nobody, their tasks kept) and handed to the next worker that joins. `reap()` frees the
+  workers that are neither alive nor heard from for `liveliness_grace_s` (after a restart:
+  those whose token did not come back).
 - The whole state (task set with its flatness filters and RNG, ownership) is JSON, written
   atomically to runs/<run>/task_manager.json at every join/leave and every
   `task_state_every_s` otherwise; a restarted task manager resumes from it.
@@ -99,13 +102,25 @@ class TaskManagerCore:
             self.tasks.current_tracks()  # fills any slot without a track
             return self._slots_of(worker)
         if worker in self.workers:
-            self.tasks.release(self.workers.pop(worker))
-        got = self.tasks.assign(n)
-        self.workers[worker] = [s for s, _ in got]
+            self.workers.pop(worker)
+        self.workers[worker] = self._take(n)
         self.counts["joins"] += 1
         self.log(f"worker {worker} joined with {n} slots: {_ranges(self.workers[worker])}")
         self.save()
         return self._slots_of(worker)
+
+    def unowned(self) -> list[int]:
+        """Active slots that no worker holds (their worker left): the next worker gets them."""
+        owned = {s for slots in self.workers.values() for s in slots}
+        return [s for s in self.tasks.active_slots if s not in owned]
+
+    def _take(self, n: int) -> list[int]:
+        """n slots for a joining worker: unowned ones first (lowest first), then new ones."""
+        slots = self.unowned()[:n]
+        if len(slots) < n:
+            slots += [s for s, _ in self.tasks.assign(n - len(slots))]
+        self.tasks.current_tracks()
+        return slots
 
     def alive(self, worker: str) -> None:
         self.live.add(worker)
@@ -113,15 +128,13 @@ class TaskManagerCore:
         self.last_contact[worker] = time.time()
 
     def gone(self, worker: str) -> list[int]:
-        """The worker's token went: free its slots. Returns them."""
+        """The worker's token went: its slots are owned by nobody until the next worker
+        joins (their tasks are kept). Returns them."""
         self.live.discard(worker)
         self.gone_workers.add(worker)
         slots = self.workers.pop(worker, None)
         if slots is None:
             return []
-        self.tasks.release(slots)
-        for s in slots:
-            self.last_return.pop(s, None)
         self.counts["leaves"] += 1
         self.worker_info.pop(worker, None)
         self.log(f"worker {worker} left: slots {_ranges(slots)} freed")
@@ -156,9 +169,8 @@ class TaskManagerCore:
         info["last"] = now
         slots = [int(s) for s in msg.slots]
         if w not in self.workers:
-            # unknown: we lost our state or freed it as dead while it lived -> new slots
-            got = self.tasks.assign(len(slots))
-            self.workers[w] = [s for s, _ in got]
+            # unknown: we lost our state or freed it as dead while it lived -> slots again
+            self.workers[w] = self._take(len(slots))
             self.counts["reassigned"] += 1
             self.log(f"worker {w} was not known: assigned {_ranges(self.workers[w])}")
             self.save()
@@ -166,9 +178,8 @@ class TaskManagerCore:
         if set(slots) != set(self.workers[w]):
             self.counts["owner_mismatch"] += 1
             if len(self.workers[w]) != len(slots):
-                self.tasks.release(self.workers.pop(w))
-                got = self.tasks.assign(len(slots))
-                self.workers[w] = [s for s, _ in got]
+                self.workers.pop(w)
+                self.workers[w] = self._take(len(slots))
                 self.save()
             return [self._slots_of(w)]
         values = {s: float(v) for s, v in zip(slots, msg.values.tolist())}
@@ -222,7 +233,7 @@ class TaskManagerCore:
             slots.append({**d, "worker": owner.get(s), "last_return": self.last_return.get(s)})
         return {
             "run": self.cfg.run, "resumed": self.resumed, "iteration": st["iteration"],
-            "num_slots": st["active_slots"], "free_slots": st["free_slots"], "switches": st["switches"],
+            "num_slots": st["active_slots"], "unowned_slots": self.unowned(), "switches": st["switches"],
             "tasks_seen": st["tasks_seen"], "tracks_generated": st["tracks_generated"],
             "stale_returns": st["stale_returns"], "ignored_returns": st["ignored_returns"],
             "p_switch": st["p_switch"], "source": st["source"], "slots": slots,

@@ -19,7 +19,14 @@ ppo:
     actor_hidden: [16]
     critic_hidden: [16]
 tasks:
-  tracks: [splits]
+  generator: spline           # generated tracks, switched by the Kalman rule (quickly, for the tests)
+  pool_size: 8
+  switching:
+    rule: kalman
+    min_length: 5
+    kalman:
+      epsilon: 0.5
+      scale_warmup: 3
 cluster:
   workers: 2                  # 4 slots each
   lease_ms: 1000
@@ -29,3 +36,4 @@ cluster:
   task_state_every_s: 0.5
   status_every_s: 0.2
   warn_every_s: 0.0
+  max_message_mb: 2.0         # the tests send a larger one, which must be dropped

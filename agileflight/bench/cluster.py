@@ -1,0 +1,302 @@
+"""Cluster speed: env-steps/s the learner consumes with 1 and 2 workers, beside the in-process trainer.
+
+Every measurement runs fresh processes on this machine, one after the other, interleaved
+over the repeats (so that a background load hits all alike): the in-process trainer
+(`agileflight train`, the same config) and clusters of router + learner + task manager +
+W workers on a free loopback port. A rate is (env-steps at the last update - at the end of
+the warm-up) / (time between those updates), from metrics.jsonl (for a cluster the warm-up
+starts at the first update that every worker fed); the median over repeats is reported. Cluster rows also give the rollout and weights message sizes, the
+publish-to-receive latency of rollouts (worker put -> learner callback, median and p90),
+the learner's share of time in updates, decoding and publishing, and the workers' collect
+and wait times per rollout: where the time goes.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+DEFAULT_CONFIG = "configs/experiments/generalist_state.yaml"
+DEFAULT_OVERRIDES = ["num_envs=256"]
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--config", default=DEFAULT_CONFIG, help=f"experiment YAML (default: {DEFAULT_CONFIG})")
+    p.add_argument("overrides", nargs="*", help=f"key=value overrides (default: {' '.join(DEFAULT_OVERRIDES)})")
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="cluster sizes to measure (default: 1 2)")
+    p.add_argument("--lags", type=int, nargs="+", default=[0], help="max_policy_lag values (default: 0, synchronous)")
+    p.add_argument("--iterations", type=int, default=6, help="timed updates per measurement (default: 6)")
+    p.add_argument("--warmup", type=int, default=2, help="updates before timing starts (default: 2)")
+    p.add_argument("--repeats", type=int, default=3, help="repeats; the median is reported (default: 3)")
+    p.add_argument("--timeout", type=float, default=300.0, help="seconds one measurement may take (default: 300)")
+    p.add_argument("--no-inprocess", action="store_true", help="skip the in-process trainer")
+    p.add_argument("--inprocess-threads", type=int, nargs="+", default=[0],
+                   help="torch threads of the in-process trainer (default: 0, the config's threads: 0 = all cores)")
+    p.add_argument("--keep", help="keep the runs and logs in this folder")
+    p.add_argument("--omp-wait-policy", default="",
+                   help="OMP_WAIT_POLICY for every measured process, the trainer included (default: '', the "
+                   "environment as it is: the trainer as users run it; the services set PASSIVE themselves)")
+
+
+_OMP_POLICY = [""]  # set by run() from --omp-wait-policy
+
+
+def _env() -> dict:
+    root = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+    if _OMP_POLICY[0]:
+        env["OMP_WAIT_POLICY"] = _OMP_POLICY[0]
+    return env
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _metrics(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            pass  # a line being written
+    return out
+
+
+def _rate(lines: list[dict], warmup: int, time_key: str) -> float:
+    a, b = lines[warmup - 1] if warmup else {"env_steps": 0, time_key: lines[0][time_key]}, lines[-1]
+    return (b["env_steps"] - a["env_steps"]) / max(b[time_key] - a[time_key], 1e-9)
+
+
+def _stop(procs: list[subprocess.Popen], timeout: float = 20.0) -> None:
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    end = time.monotonic() + timeout
+    for p in procs:
+        try:
+            p.wait(timeout=max(0.1, end - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(timeout=10)
+
+
+def measure_inprocess(config: str, overrides: list[str], iterations: int, warmup: int, base: Path, timeout: float) -> dict:
+    from agileflight.train import load_train_config
+
+    cfg = load_train_config(config, overrides)
+    n = warmup + iterations
+    runs = base / "runs"
+    over = [*overrides, "run=bench_inprocess", f"total_env_steps={n * cfg.num_envs * cfg.rollout_steps}",
+            "log_every_s=0", "checkpoint_every=1000000"]
+    log = open(base / "inprocess.log", "w")
+    p = subprocess.Popen([sys.executable, "-m", "agileflight.cli", "train", config, *over, "--runs-dir", str(runs)],
+                         stdout=log, stderr=subprocess.STDOUT, env=_env())
+    try:
+        p.wait(timeout=timeout)
+    finally:
+        _stop([p])
+        log.close()
+    lines = _metrics(runs / "bench_inprocess" / "metrics.jsonl")
+    if p.returncode != 0 or len(lines) < n:
+        raise RuntimeError(f"in-process trainer failed (rc {p.returncode}); see {base / 'inprocess.log'}")
+    lines = lines[:n]
+    return {"env_steps_per_s": _rate(lines, warmup, "wall_s"),
+            "collect_frac": statistics.mean(x["collect_frac"] for x in lines[warmup:]),
+            "threads": cfg.threads or os.cpu_count()}
+
+
+def _status(endpoint: str, run: str) -> dict | None:
+    r = subprocess.run([sys.executable, "-m", "agileflight.cli", "status", "--json", "--router", endpoint, "--run", run,
+                        "--timeout", "3"], capture_output=True, text=True, env=_env(), timeout=60)
+    return json.loads(r.stdout) if r.returncode == 0 else None
+
+
+def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, iterations: int, warmup: int,
+                    base: Path, timeout: float) -> dict:
+    from agileflight.train import load_train_config
+
+    run = f"bench_w{workers}_lag{lag}"
+    over = [*overrides, f"run={run}", "checkpoint_every=1000000", f"cluster.max_policy_lag={lag}"]
+    cfg = load_train_config(config, over)
+    envs = max(1, cfg.num_envs // workers)
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    runs, logs = base / "runs", base / f"logs_{run}"
+    logs.mkdir(parents=True, exist_ok=True)
+    procs = []
+
+    def start(name, *argv, threads=None):
+        env = _env()
+        if threads:
+            env.update(OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads))
+        out = open(logs / f"{name}.log", "w")
+        procs.append(subprocess.Popen([sys.executable, "-m", *argv], stdout=out, stderr=subprocess.STDOUT, env=env))
+        out.close()
+
+    common = ["--config", config, *over, "--router", endpoint, "--runs-dir", str(runs)]
+    n = warmup + iterations
+    try:
+        start("router", "services.router", "--listen", endpoint)
+        start("learner", "services.learner", *common)
+        start("task-manager", "services.task_manager", *common, threads=1)
+        for i in range(workers):
+            start(f"worker-{i}", "services.worker", "--router", endpoint, "--run", run, "--envs", str(envs),
+                  "--id", f"bench-{i}", threads=1)
+        metrics = runs / run / "metrics.jsonl"
+        end = time.monotonic() + timeout
+
+        def window():
+            """The timed updates: after the first one that all workers fed, and `warmup` more."""
+            lines = _metrics(metrics)
+            full = next((i for i, x in enumerate(lines) if x["workers"] >= workers), None)
+            if full is None or len(lines) < full + 1 + warmup + iterations:
+                return None
+            start = full + warmup  # the rate is measured from the end of this update
+            return lines[start:start + iterations + 1]
+        while (lines := window()) is None:
+            if time.monotonic() > end or any(p.poll() is not None for p in procs):
+                raise RuntimeError(f"cluster with {workers} workers did not make {n} updates fed by all "
+                                   f"workers; see {logs}")
+            time.sleep(0.5)
+        status = _status(endpoint, run) or {}
+    finally:
+        _stop(procs)
+    L = status.get("learner") or {}
+    timed = lines[1:]
+    wall = lines[-1]["time"] - lines[0]["time"]
+    busy = L.get("time_s") or {}
+    uptime = L.get("uptime_s") or 1.0
+    collect = [w["timing"].get("collect_s") for w in status.get("workers", []) if w.get("timing")]
+    wait = [w["timing"].get("wait_s") for w in status.get("workers", []) if w.get("timing")]
+    return {
+        "env_steps_per_s": (lines[-1]["env_steps"] - lines[0]["env_steps"]) / max(wall, 1e-9),
+        "workers_per_update": statistics.mean(x["workers"] for x in timed),
+        "update_s": statistics.median(x["update_s"] for x in timed),
+        "update_frac": sum(x["update_s"] for x in timed) / max(wall, 1e-9),
+        "decode_frac": busy.get("decode", 0.0) / uptime, "publish_frac": busy.get("publish", 0.0) / uptime,
+        "rollout_bytes": L.get("rollout_bytes"),
+        "latency_ms_median": (L.get("latency_ms") or {}).get("median"),
+        "latency_ms_p90": (L.get("latency_ms") or {}).get("p90"),
+        "lag_histogram": L.get("lag_histogram"),
+        "dropped": L.get("dropped"),
+        "worker_collect_s": statistics.median(collect) if collect else None,
+        "worker_wait_s": statistics.median(wait) if wait else None,
+        "envs_per_worker": envs,
+    }
+
+
+def codec_figures(config: str, overrides: list[str], workers: int) -> dict:
+    """Encode/decode time and sizes of one worker's rollout and of a weights message, here."""
+    import torch
+
+    from agileflight import messages as M
+    from agileflight.envs.racing import RacingEnv
+    from agileflight.rl.ppo import PPO, Rollout
+    from agileflight.train import load_train_config
+
+    cfg = load_train_config(config, overrides)
+    T, N, D = cfg.rollout_steps, max(1, cfg.num_envs // workers), RacingEnv.obs_dim
+    z = torch.zeros(T, N, dtype=torch.bool)
+    r = Rollout(torch.randn(T, N, D), torch.randn(T, N, 4), torch.randn(T, N), torch.randn(T, N), z, z.clone(),
+                torch.randn(N, D), torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long),
+                torch.zeros(0, D), 1)
+    t0 = time.perf_counter()
+    for _ in range(5):
+        data = M.encode_rollout(r, "w", 0, "e", list(range(N)), [0] * N)
+    t1 = time.perf_counter()
+    for _ in range(5):
+        M.decode_rollout(data, M.Limits(steps=T))
+    t2 = time.perf_counter()
+    ppo = PPO(D, 4, cfg.ppo)
+    w = M.encode_weights(ppo.policy_state(), "e")
+    return {"rollout_bytes": len(data), "encode_ms": (t1 - t0) / 5 * 1e3, "decode_ms": (t2 - t1) / 5 * 1e3,
+            "weights_bytes": len(w)}
+
+
+def run(args) -> list[dict]:
+    from agileflight.train import load_train_config
+
+    overrides = list(args.overrides) or list(DEFAULT_OVERRIDES)
+    _OMP_POLICY[0] = args.omp_wait_policy
+    cfg = load_train_config(args.config, overrides)
+    keep = Path(args.keep) if args.keep else None
+    tmp = tempfile.TemporaryDirectory(prefix="bench-cluster-") if keep is None else None
+    base = keep or Path(tmp.name)
+    base.mkdir(parents=True, exist_ok=True)
+    say = (lambda *a: None) if args.json else (lambda *a: print(*a, flush=True))
+    say(f"bench cluster: {args.config} {' '.join(overrides)}: {cfg.num_envs} envs x {cfg.rollout_steps} steps, "
+        f"{cfg.ppo.epochs} epochs; {args.warmup} + {args.iterations} updates, {args.repeats} repeats, {os.cpu_count()} cores, "
+        f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
+    results: dict[tuple, list[dict]] = {}  # (mode, workers, max_policy_lag, in-process threads) -> repeats
+    try:
+        for rep in range(args.repeats):
+            for threads in ([] if args.no_inprocess else args.inprocess_threads):
+                d = base / f"inprocess_{rep}_t{threads}"
+                d.mkdir(parents=True, exist_ok=True)
+                over = overrides + ([f"threads={threads}"] if threads else [])
+                r = measure_inprocess(args.config, over, args.iterations, args.warmup, d, args.timeout)
+                results.setdefault(("in-process", 0, None, threads), []).append(r)
+                say(f"  repeat {rep}: in-process, {r['threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
+            for lag in args.lags:
+                for w in args.workers:
+                    d = base / f"cluster_{rep}"
+                    r = measure_cluster(args.config, overrides, w, lag, args.iterations, args.warmup, d, args.timeout)
+                    results.setdefault(("cluster", w, lag, None), []).append(r)
+                    say(f"  repeat {rep}: cluster {w} worker{'s' if w > 1 else ' '} lag {lag} "
+                        f"{r['env_steps_per_s']:>9,.0f} env-steps/s")
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    rows = []
+    base_rate = None
+    for (mode, w, lag, threads), rs in results.items():
+        rate = statistics.median(r["env_steps_per_s"] for r in rs)
+        row = {"mode": mode, "workers": w, "max_policy_lag": lag,
+               "num_envs": cfg.num_envs, "rollout_steps": cfg.rollout_steps, "env_steps_per_s": rate,
+               "repeats": [r["env_steps_per_s"] for r in rs]}
+        if mode == "in-process":
+            if threads == args.inprocess_threads[0]:
+                base_rate = rate  # the reference: the first threads setting (default: the config's)
+            row.update(collect_frac=statistics.median(r["collect_frac"] for r in rs), threads=rs[0]["threads"])
+        else:
+            for k in ("update_s", "update_frac", "decode_frac", "publish_frac", "rollout_bytes", "latency_ms_median",
+                      "latency_ms_p90", "worker_collect_s", "worker_wait_s", "workers_per_update"):
+                vals = [r[k] for r in rs if r.get(k) is not None]
+                row[k] = statistics.median(vals) if vals else None
+            row["envs_per_worker"] = rs[0]["envs_per_worker"]
+            row["lag_histogram"] = rs[-1]["lag_histogram"]
+            row["dropped"] = rs[-1]["dropped"]
+        rows.append(row)
+    for row in rows:
+        row["vs_in_process"] = row["env_steps_per_s"] / base_rate if base_rate else None
+    codec = codec_figures(args.config, overrides, max(args.workers))
+    rows.append({"mode": "codec", "workers": max(args.workers), **codec})
+    if not args.json:
+        print(f"\n{'':24}{'env-steps/s':>12} {'vs in-proc':>10} {'update':>7} {'collect s':>9} {'wait s':>7} "
+              f"{'latency ms':>11} {'rollout MB':>10}")
+        for r in rows:
+            if r["mode"] == "codec":
+                continue
+            name = (f"in-process, {r['threads']} threads" if r["mode"] == "in-process"
+                    else f"cluster {r['workers']}w lag {r['max_policy_lag']}")
+            f = lambda v, fmt: "-" if v is None else fmt.format(v)  # noqa: E731
+            print(f"{name:24}{r['env_steps_per_s']:>12,.0f} {f(r['vs_in_process'], '{:.2f}x'):>10} "
+                  f"{f(r.get('update_frac'), '{:.0%}'):>7} {f(r.get('worker_collect_s'), '{:.2f}'):>9} "
+                  f"{f(r.get('worker_wait_s'), '{:.2f}'):>7} {f(r.get('latency_ms_median'), '{:.1f}'):>11} "
+                  f"{f(r.get('rollout_bytes') and r['rollout_bytes'] / 1e6, '{:.2f}'):>10}")
+        print(f"codec ({max(args.workers)} workers' rollout): {codec['rollout_bytes'] / 1e6:.2f} MB, encode "
+              f"{codec['encode_ms']:.1f} ms, decode + validate {codec['decode_ms']:.1f} ms; weights "
+              f"{codec['weights_bytes'] / 1e3:.0f} kB")
+    return rows

@@ -1,0 +1,261 @@
+"""What every service shares: the key expressions, the Zenoh session, signals, logging.
+
+One Zenoh session per process, opened from an explicit config (multicast scouting off,
+explicit endpoints: routers listen, everything else connects), everything declared once,
+and undeclared and closed explicitly at the end (`Declared.close`): a process that still
+held a subscriber with a callback was seen to hang at exit.
+"""
+from __future__ import annotations
+
+import collections
+import faulthandler
+import json
+import logging
+import os
+import re
+import signal
+import socket
+import sys
+import threading
+import time
+from pathlib import Path
+
+import zenoh
+
+log = logging.getLogger("agileflight")
+
+
+# ------------------------------------------------------------------------------ keys
+class Keys:
+    """The key expressions of one run (DESIGN.md, "Wire")."""
+
+    def __init__(self, run: str) -> None:
+        self.run = run
+        self.root = f"agileflight/{run}"
+        self.weights = f"{self.root}/weights"
+        self.rollouts_all = f"{self.root}/rollouts/*"
+        self.returns_all = f"{self.root}/returns/*"
+        self.tasks_all = f"{self.root}/tasks/**"
+        self.tasks_status = f"{self.root}/tasks/status"
+        self.learner_all = f"{self.root}/learner/**"
+        self.learner_status = f"{self.root}/learner/status"
+        self.learner_config = f"{self.root}/learner/config"
+        self.learner_checkpoint = f"{self.root}/learner/checkpoint"
+        self.alive_all = f"{self.root}/alive/**"
+        self.alive_workers = f"{self.root}/alive/worker/*"
+
+    def rollouts(self, worker: str) -> str:
+        return f"{self.root}/rollouts/{worker}"
+
+    def returns(self, worker: str) -> str:
+        return f"{self.root}/returns/{worker}"
+
+    def assign(self, worker: str) -> str:
+        return f"{self.root}/assign/{worker}"
+
+    def tasks_assign(self, worker: str) -> str:
+        return f"{self.root}/tasks/assign/{worker}"
+
+    def alive(self, role: str, ident: str) -> str:
+        return f"{self.root}/alive/{role}/{ident}"
+
+    @staticmethod
+    def last(key) -> str:
+        return str(key).rsplit("/", 1)[-1]
+
+    @staticmethod
+    def run_of(key) -> str:
+        """The run name of a key `agileflight/<run>/...`."""
+        parts = str(key).split("/")
+        return parts[1] if len(parts) > 1 else ""
+
+
+DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
+
+
+def local_router(runs_dir: str | Path = "runs") -> tuple[str, str | None]:
+    """(router endpoint, run) of the run `make up` started last here (runs/.current), else
+    the default endpoint and no run. A router that listens on 0.0.0.0 is reached locally too."""
+    current = Path(runs_dir) / ".current"
+    try:
+        run = current.read_text().strip()
+        import yaml
+
+        cfg = yaml.safe_load((Path(runs_dir) / run / "config.yaml").read_text())
+        return str(cfg["cluster"]["router"]), run
+    except (OSError, KeyError, TypeError, ValueError):
+        return DEFAULT_ROUTER, None
+
+
+def default_id(role: str) -> str:
+    """<role>-<host>-<pid>: unique on a machine, readable in status."""
+    host = re.sub(r"[^A-Za-z0-9_.\-]", "-", socket.gethostname())[:40] or "host"
+    return f"{role}-{host}-{os.getpid()}"
+
+
+# ------------------------------------------------------------------------------ session
+def zenoh_config(mode: str, endpoint: str, lease_ms: int = 5000, config_file: str = "") -> zenoh.Config:
+    """An explicit Zenoh config: routers listen on `endpoint`, clients connect to it."""
+    conf = zenoh.Config.from_file(config_file) if config_file else zenoh.Config()
+    conf.insert_json5("mode", json.dumps(mode))
+    if mode == "router":
+        conf.insert_json5("listen/endpoints", json.dumps([endpoint]))
+    else:
+        conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    conf.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
+    return conf
+
+
+def open_session(mode: str, endpoint: str, lease_ms: int = 5000, config_file: str = "",
+                 wait_s: float | None = None, stop: "Stop | None" = None) -> zenoh.Session:
+    """Open the process's session; a client retries until the router answers (forever when
+    wait_s is None, or until `stop`), then raises ConnectionError."""
+    t0 = time.monotonic()
+    warned = False
+    delay = 0.2
+    while True:
+        try:
+            return zenoh.open(zenoh_config(mode, endpoint, lease_ms, config_file))
+        except zenoh.ZError as e:
+            if mode == "router" or (wait_s is not None and time.monotonic() - t0 >= wait_s):
+                raise ConnectionError(f"cannot {'listen on' if mode == 'router' else 'reach the router at'} "
+                                      f"{endpoint}: {str(e).split(' at ')[0]}") from None
+            if stop is not None and stop.is_set():
+                raise ConnectionError(f"stopped while waiting for the router at {endpoint}") from None
+            if not warned:
+                log.info("waiting for the router at %s ...", endpoint)
+                warned = True
+            time.sleep(delay)
+            delay = min(delay * 1.5, 2.0)
+
+
+class Declared:
+    """Everything a process declared on its session, undeclared in reverse order on close."""
+
+    def __init__(self, session: zenoh.Session) -> None:
+        self.session = session
+        self.items: list = []
+
+    def add(self, item):
+        self.items.append(item)
+        return item
+
+    def close(self) -> None:
+        for item in reversed(self.items):
+            try:
+                item.undeclare()
+            except Exception as e:  # noqa: BLE001 - best effort at shutdown
+                log.debug("undeclare failed: %s", e)
+        self.items.clear()
+        try:
+            self.session.close()
+        except Exception as e:  # noqa: BLE001
+            log.debug("session close failed: %s", e)
+
+
+def query(session: zenoh.Session, selector: str, payload: bytes | None = None, timeout: float = 5.0):
+    """All replies to a query: list of (key, bytes, ok)."""
+    out = []
+    kwargs = {"timeout": timeout, "target": zenoh.QueryTarget.ALL}
+    if payload is not None:
+        kwargs["payload"] = payload
+    for reply in session.get(selector, **kwargs):
+        if reply.ok is not None:
+            out.append((str(reply.ok.key_expr), reply.ok.payload.to_bytes(), True))
+        else:
+            out.append(("", reply.err.payload.to_bytes(), False))
+    return out
+
+
+BLOCK = zenoh.CongestionControl.BLOCK
+
+
+# ------------------------------------------------------------------------------ process
+class Stop(threading.Event):
+    """Set by SIGTERM or SIGINT: the service finishes cleanly."""
+
+    def install(self) -> "Stop":
+        def handler(signum, frame):
+            if self.is_set() and signum == signal.SIGINT:
+                raise KeyboardInterrupt
+            log.info("signal %s: stopping", signal.Signals(signum).name)
+            self.set()
+        signal.signal(signal.SIGTERM, handler)
+        signal.signal(signal.SIGINT, handler)
+        faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1 PID`: stacks to the log
+        return self
+
+
+class Inbox:
+    """A bounded queue filled by Zenoh callbacks (which only copy bytes) and drained by the
+    main thread. Bounded by item count (`maxsize`) and, for items `(key, bytes, ...)`, by the
+    bytes held (`max_bytes`); when full the oldest items are dropped and counted. Every put
+    sets `wake` (an event that several inboxes may share): the main loop waits on it, clears
+    it, drains."""
+
+    def __init__(self, maxsize: int = 0, wake: threading.Event | None = None, max_bytes: int = 0) -> None:
+        self.items: collections.deque = collections.deque()
+        self.lock = threading.Lock()
+        self.maxsize = maxsize
+        self.max_bytes = max_bytes
+        self.bytes = 0
+        self.overflow = 0
+        self.wake = wake or threading.Event()
+
+    @staticmethod
+    def _size(item) -> int:
+        if isinstance(item, (bytes, bytearray)):
+            return len(item)
+        if isinstance(item, tuple) and len(item) > 1 and isinstance(item[1], (bytes, bytearray)):
+            return len(item[1])
+        return 0
+
+    def put(self, item) -> None:
+        n = self._size(item)
+        with self.lock:
+            self.items.append(item)
+            self.bytes += n
+            while len(self.items) > 1 and ((self.maxsize and len(self.items) > self.maxsize)
+                                           or (self.max_bytes and self.bytes > self.max_bytes)):
+                self.bytes -= self._size(self.items.popleft())
+                self.overflow += 1
+        self.wake.set()
+
+    def drain(self) -> list:
+        with self.lock:
+            out = list(self.items)
+            self.items.clear()
+            self.bytes = 0
+        return out
+
+
+def setup_logging(name: str, level: str = "INFO", log_file: str | None = None) -> logging.Logger:
+    handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
+    if log_file:
+        Path(log_file).parent.mkdir(parents=True, exist_ok=True)
+        handlers = [logging.FileHandler(log_file)]
+    logging.basicConfig(level=getattr(logging, level.upper(), logging.INFO), handlers=handlers, force=True,
+                        format=f"%(asctime)s {name} %(levelname)s %(message)s", datefmt="%H:%M:%S")
+    return logging.getLogger(f"agileflight.{name}")
+
+
+def passive_openmp() -> None:
+    """Idle OpenMP threads sleep instead of spinning (unless OMP_WAIT_POLICY is set). Call it
+    before torch is imported. A cluster machine runs several busy processes; with spinning
+    threads, torch with 2 threads on 2 cores slowed down 50x here whenever another process
+    held a core (a spinning thread waits at every parallel region for one that cannot run)."""
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+
+def limit_threads(n: int = 1) -> None:
+    """One compute thread (workers): set before torch starts its pools."""
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(var, str(n))
+    import torch
+
+    torch.set_num_threads(n)
+    try:
+        torch.set_num_interop_threads(n)
+    except RuntimeError:
+        pass

@@ -1,0 +1,70 @@
+"""`agileflight pull`: fetch a checkpoint from the running learner over Zenoh.
+
+Queries `agileflight/R/learner/checkpoint?which=latest|best|<version>`, checks the reply,
+writes it atomically to --out and checks that it loads (the in-process trainer's format:
+`agileflight eval --checkpoint FILE` evaluates it).
+"""
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from services.common import Keys, open_session, query
+from services.status import EXIT_NO_CLUSTER, pick_run
+
+
+def run(args) -> int:
+    from agileflight import messages as M
+
+    which = "best" if args.best else (str(args.version) if args.version is not None else "latest")
+    try:
+        session = open_session("client", args.router, config_file=args.zenoh_config, wait_s=args.timeout)
+    except ConnectionError as e:
+        print(f"error: no cluster: {e}", file=sys.stderr)
+        return EXIT_NO_CLUSTER
+    try:
+        try:
+            run_name = pick_run(session, args.run, args.runs_dir, args.timeout)
+        except LookupError as e:
+            print(f"error: no cluster: {e} at {args.router}", file=sys.stderr)
+            return EXIT_NO_CLUSTER
+        replies = query(session, f"{Keys(run_name).learner_checkpoint}?which={which}", timeout=max(args.timeout, 30.0))
+    finally:
+        session.close()
+    if not replies:
+        print(f"error: the learner of run {run_name} did not answer at {args.router}", file=sys.stderr)
+        return EXIT_NO_CLUSTER
+    _, data, ok = replies[0]
+    if not ok:
+        print(f"error: the learner cannot give {which}: {M.decode_error(data)}", file=sys.stderr)
+        return 1
+    try:
+        version, _, metric, blob = M.decode_checkpoint(data, M.Limits(max_bytes=4 << 30))
+    except M.MessageError as e:
+        print(f"error: bad checkpoint reply: {e}", file=sys.stderr)
+        return 1
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(blob)
+            f.flush()
+            os.fsync(f.fileno())
+        from agileflight.rl.checkpoint import load_checkpoint
+
+        ckpt = load_checkpoint(tmp)
+        os.replace(tmp, out)
+    except BaseException as e:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if isinstance(e, ValueError):
+            print(f"error: the pulled checkpoint does not load: {e}", file=sys.stderr)
+            return 1
+        raise
+    extra = f", metric {metric:.4g}" if metric is not None else ""
+    print(f"{out}: run {run_name}, {which} checkpoint, version {version}, {int(ckpt.get('env_steps', 0)):,} env-steps"
+          f"{extra} ({len(blob) / 1e6:.2f} MB)")
+    return 0

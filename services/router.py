@@ -1,0 +1,52 @@
+"""The router: a Zenoh session in router mode that every other process connects to.
+
+    python -m services.router [--listen tcp/127.0.0.1:7447] [--zenoh-config deploy/router.json5]
+
+It routes only; it knows no run. It listens on one explicit endpoint with multicast scouting
+off. SIGTERM or SIGINT closes it.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from services.common import Stop, open_session, setup_logging
+
+DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--listen", default=DEFAULT_LISTEN, help=f"endpoint to listen on (default: {DEFAULT_LISTEN})")
+    p.add_argument("--zenoh-config", default="", help="json5 file with more Zenoh settings (TLS, auth, ACL): see deploy/")
+    p.add_argument("--lease-ms", type=int, default=5000, help="link lease: silent peers are dropped after this (ms)")
+    p.add_argument("--log-file", default=None)
+    p.add_argument("--log-level", default="INFO")
+
+
+def run(args) -> int:
+    log = setup_logging("router", args.log_level, args.log_file)
+    stop = Stop().install()
+    try:
+        session = open_session("router", args.listen, args.lease_ms, args.zenoh_config)
+    except ConnectionError as e:
+        log.error("%s (is another router already listening there?)", e)
+        return 1
+    log.info("router %s listening on %s", session.zid(), args.listen)
+    print(f"router listening on {args.listen}", flush=True)
+    try:
+        while not stop.wait(0.5):
+            pass
+    finally:
+        session.close()
+        log.info("router closed")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m services.router", description=__doc__.splitlines()[0])
+    add_arguments(p)
+    return run(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,189 @@
+"""`agileflight status`: what a running cluster says about itself.
+
+Asks the learner (`agileflight/R/learner/status`), the task manager (`.../tasks/status`) and
+the liveliness tokens (`.../alive/**`), and shows them in a rich view (`--watch`: live,
+refreshed) or as JSON (`--json`: {run, router, learner, task_manager, workers}). Exits 1 with
+a message when no router or no service of the run answers.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from services.common import Keys, open_session, query
+
+EXIT_NO_CLUSTER = 1
+
+
+def discover_runs(session, timeout: float) -> list[str]:
+    runs = set()
+    for sel in ("agileflight/*/learner/status", "agileflight/*/tasks/status"):
+        for key, _, ok in query(session, sel, timeout=timeout):
+            if ok:
+                runs.add(Keys.run_of(key))
+    return sorted(runs)
+
+
+def pick_run(session, run: str | None, runs_dir: str, timeout: float) -> str:
+    """--run, else the only run answering, else runs/.current among those answering."""
+    if run:
+        return run
+    runs = discover_runs(session, timeout)
+    if len(runs) == 1:
+        return runs[0]
+    if not runs:
+        raise LookupError("no agileflight run answered")
+    current = Path(runs_dir) / ".current"
+    if current.exists() and current.read_text().strip() in runs:
+        return current.read_text().strip()
+    raise LookupError(f"several runs answer ({', '.join(runs)}): pass --run")
+
+
+def snapshot(session, run: str, router: str, timeout: float = 3.0) -> dict:
+    from agileflight import messages as M
+
+    keys = Keys(run)
+    out = {"run": run, "router": router, "time": time.time(), "learner": None, "task_manager": None, "workers": []}
+    for _, data, ok in query(session, keys.learner_status, timeout=timeout):
+        if ok:
+            try:
+                out["learner"] = M.decode_status(data, "learner_status/1")
+            except M.MessageError as e:
+                out["learner_error"] = str(e)
+    for _, data, ok in query(session, keys.tasks_status, timeout=timeout):
+        if ok:
+            try:
+                out["task_manager"] = M.decode_status(data, "tm_status/1")
+            except M.MessageError as e:
+                out["task_manager_error"] = str(e)
+    alive: dict[str, list[str]] = {}
+    for r in session.liveliness().get(keys.alive_all, timeout=timeout):
+        if r.ok is not None:
+            parts = str(r.ok.key_expr).split("/")
+            if len(parts) >= 5:
+                alive.setdefault(parts[3], []).append(parts[4])
+    out["alive"] = {k: sorted(v) for k, v in alive.items()}
+    tm_workers = (out["task_manager"] or {}).get("workers", {})
+    l_workers = (out["learner"] or {}).get("workers", {})
+    ids = sorted(set(alive.get("worker", [])) | set(tm_workers))
+    for w in ids:
+        t, l = tm_workers.get(w, {}), l_workers.get(w, {})
+        out["workers"].append({
+            "id": w, "alive": w in alive.get("worker", []), "slots": t.get("slots", []),
+            "rollouts": l.get("rollouts", 0), "accepted": l.get("accepted", 0),
+            "last_rollout_s": l.get("last_seen_s"), "timing": l.get("timing", {}),
+            "episodes": t.get("episodes", {}), "dropped": (t.get("stats") or {}).get("dropped", 0),
+        })
+    return out
+
+
+# ------------------------------------------------------------------------------ rendering
+def _f(v, fmt="{:.3g}", none="-"):
+    return none if v is None else fmt.format(v)
+
+
+def render(s: dict):
+    from rich.console import Group
+    from rich.panel import Panel
+    from rich.table import Table
+
+    parts = []
+    L = s.get("learner")
+    if L:
+        t = Table.grid(padding=(0, 2))
+        t.add_column(style="bold")
+        t.add_column()
+        t.add_column(style="bold")
+        t.add_column()
+        ck = L.get("checkpoint") or {}
+        age = f"{time.time() - ck['time']:.0f} s ago" if ck.get("time") else "-"
+        t.add_row("version", str(L["version"]), "env steps", f"{L['env_steps']:,} / {L['total_env_steps']:,}"
+                  + ("  [green]finished[/]" if L.get("finished") else ""))
+        t.add_row("steps/s", f"{L['env_steps_per_s']:,.0f}", "max policy lag", str(L.get("max_policy_lag")))
+        lo = L.get("losses") or {}
+        t.add_row("policy loss", _f(lo.get("policy_loss")), "value loss", _f(lo.get("value_loss")))
+        t.add_row("approx KL", _f(lo.get("approx_kl")), "lr / action std", f"{_f(lo.get('lr'))} / {_f(lo.get('action_std'))}")
+        ep = L.get("episodes") or {}
+        t.add_row("episodes", f"{ep.get('episodes', 0)} (return {_f(ep.get('ep_return'))}, success {_f(ep.get('success_rate'))})",
+                  "lap best", _f(ep.get("lap_time_best"), "{:.2f} s"))
+        t.add_row("checkpoint", f"v{ck.get('version', '-')} ({age})",
+                  "best", f"v{ck.get('best_version')} ({_f(ck.get('best_metric'))})" if ck.get("best_version") is not None else "-")
+        hist = L.get("lag_histogram") or {}
+        t.add_row("policy lag", "  ".join(f"{k}:{v}" for k, v in hist.items()) or "-",
+                  "latency", f"{_f((L.get('latency_ms') or {}).get('median'), '{:.1f}')} ms median")
+        dropped = {**(L.get("dropped") or {}), **{f"invalid:{k}": v for k, v in (L.get("invalid") or {}).items()}}
+        b = L.get("batch") or {}
+        t.add_row("dropped", ", ".join(f"{k} {v}" for k, v in dropped.items() if v) or "none",
+                  "batch", f"{b.get('rollouts', 0)} rollouts, waiting for {len(b.get('waiting_for', []))}")
+        parts.append(Panel(t, title="learner", border_style="cyan"))
+    else:
+        parts.append(Panel("[red]no answer[/]", title="learner"))
+    T = s.get("task_manager")
+    if T:
+        t = Table.grid(padding=(0, 2))
+        for _ in range(4):
+            t.add_column()
+        ps = T.get("p_switch") or {}
+        t.add_row("[bold]slots", f"{T['num_slots']} ({len(T.get('unowned_slots', []))} unowned)",
+                  "[bold]tracks generated", str(T.get("tracks_generated")))
+        t.add_row("[bold]switches", str(T["switches"]), "[bold]tasks seen", str(T.get("tasks_seen")))
+        t.add_row("[bold]p_switch", f"mean {_f(ps.get('mean'))}, max {_f(ps.get('max'))}",
+                  "[bold]stale / invalid", f"{T.get('stale_returns', 0)} / {sum((T.get('invalid') or {}).values())}")
+        slots = sorted(T.get("slots", []), key=lambda d: -(d.get("p_switch") or 0.0))[:12]
+        st = Table("slot", "worker", "track", "iter on it", "p_switch", "trend", "last return", box=None, pad_edge=False)
+        for d in slots:
+            st.add_row(str(d["slot"]), (d.get("worker") or "-")[-24:], str(d.get("track"))[:28], str(d.get("length")),
+                       _f(d.get("p_switch")), _f(d.get("trend")), _f(d.get("last_return")))
+        parts.append(Panel(Group(t, st), title=f"task manager (top {len(slots)} slots by p_switch)", border_style="magenta"))
+    else:
+        parts.append(Panel("[red]no answer[/]", title="task manager"))
+    wt = Table("worker", "alive", "slots", "rollouts", "accepted", "collect s", "wait s", "last rollout", box=None)
+    for w in s.get("workers", []):
+        tm = w.get("timing") or {}
+        wt.add_row(w["id"], "[green]yes[/]" if w["alive"] else "[red]no[/]", str(len(w["slots"])), str(w["rollouts"]),
+                   str(w["accepted"]), _f(tm.get("collect_s"), "{:.2f}"), _f(tm.get("wait_s"), "{:.2f}"),
+                   _f(w.get("last_rollout_s"), "{:.1f} s ago"))
+    parts.append(Panel(wt, title=f"workers ({sum(w['alive'] for w in s.get('workers', []))} alive)", border_style="green"))
+    return Panel(Group(*parts), title=f"agileflight run [bold]{s['run']}[/] at {s['router']}", border_style="white")
+
+
+def run(args) -> int:
+    router = args.router
+    try:
+        session = open_session("client", router, config_file=args.zenoh_config, wait_s=args.timeout)
+    except ConnectionError as e:
+        print(f"error: no cluster: {e} (start one with `make up`, or pass --router)", file=sys.stderr)
+        return EXIT_NO_CLUSTER
+    try:
+        try:
+            run_name = pick_run(session, args.run, args.runs_dir, args.timeout)
+        except LookupError as e:
+            print(f"error: no cluster: {e} at {router} (start one with `make up`)", file=sys.stderr)
+            return EXIT_NO_CLUSTER
+        s = snapshot(session, run_name, router, args.timeout)
+        if s["learner"] is None and s["task_manager"] is None:
+            print(f"error: no cluster: neither the learner nor the task manager of run {run_name} answered at {router}",
+                  file=sys.stderr)
+            return EXIT_NO_CLUSTER
+        if args.json:
+            print(json.dumps(s))
+            return 0
+        from rich.console import Console
+        from rich.live import Live
+
+        console = Console()
+        if not args.watch:
+            console.print(render(s))
+            return 0
+        try:
+            with Live(render(s), console=console, refresh_per_second=4, screen=False) as live:
+                while True:
+                    time.sleep(args.interval)
+                    s = snapshot(session, run_name, router, args.timeout)
+                    live.update(render(s))
+        except KeyboardInterrupt:
+            return 0
+    finally:
+        session.close()

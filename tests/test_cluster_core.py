@@ -1,0 +1,190 @@
+"""The cluster's library cores without the network: the learner's batching and lag filter,
+the task manager's slot ownership, the worker's acting rule (agileflight/learner.py,
+task_manager.py, actor.py)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from agileflight import messages as M
+from agileflight.actor import ActorCore
+from agileflight.learner import LearnerCore
+from agileflight.rl.ppo import Rollout
+from agileflight.task_manager import TaskManagerCore
+from agileflight.train import load_train_config
+
+from test_cluster import CONFIG
+
+T = 20
+
+
+def config(*overrides):
+    return load_train_config(CONFIG, list(overrides))
+
+
+def rollout_msg(worker, version, epoch, n=4, slots=None):
+    z = torch.zeros(T, n, dtype=torch.bool)
+    r = Rollout(torch.randn(T, n, 40), torch.randn(T, n, 4), -torch.rand(T, n), torch.randn(T, n), z, z.clone(),
+                torch.randn(n, 40), torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long),
+                torch.zeros(0, 40), version)
+    slots = list(range(n)) if slots is None else slots
+    ep = M.episodes_to_arrays([1.0], [2], [0], [False], [False], [])
+    return M.decode_rollout(M.encode_rollout(r, worker, 0, epoch, slots, [0] * n, ep), M.Limits(steps=T))
+
+
+# ------------------------------------------------------------------------------ learner
+def test_learner_sync_batch_waits_for_every_live_producer(tmp_path):
+    core = LearnerCore(config(), tmp_path)
+    core.set_live({"a", "b"})
+    assert core.offer(rollout_msg("a", 0, core.epoch)) == "accepted"
+    assert core.ready()  # b has not produced yet: not waited for
+    core.update()
+    assert core.version == 1 and core.env_steps == 80
+    assert core.offer(rollout_msg("b", 0, core.epoch)) == "stale"  # acted by version 0
+    assert core.offer(rollout_msg("a", 1, core.epoch)) == "accepted"
+    assert not core.ready()  # b produces now: the batch waits for it
+    assert core.offer(rollout_msg("b", 1, core.epoch)) == "accepted"
+    assert core.ready()
+    rec = core.update()
+    assert rec["rollouts"] == 2 and rec["batch_steps"] == 160 and rec["lag_max"] == 0
+    assert core.lag_hist == {0: 3} and core.dropped["stale"] == 1
+    # a worker that leaves is not waited for
+    core.offer(rollout_msg("a", 2, core.epoch))
+    assert not core.ready()
+    core.worker_left("b")
+    assert core.ready()
+
+
+def test_learner_drops_other_epochs_and_rejects_future_versions(tmp_path):
+    core = LearnerCore(config(), tmp_path)
+    core.set_live({"a"})
+    assert core.offer(rollout_msg("a", 0, "previous-learner")) == "epoch"
+    with pytest.raises(M.MessageError) as e:
+        core.offer(rollout_msg("a", 5, core.epoch))
+    assert e.value.kind == "version"
+    assert core.offer(rollout_msg("intruder", 0, core.epoch)) == "accepted"  # no token: never waited for
+    assert "intruder" not in core.producers and not core.batch[0].lag
+
+
+def test_learner_async_lag_and_batch_steps(tmp_path):
+    core = LearnerCore(config("cluster.max_policy_lag=1", "cluster.batch_steps=160"), tmp_path)
+    core.set_live({"a", "b"})
+    core.offer(rollout_msg("a", 0, core.epoch))
+    core.offer(rollout_msg("b", 0, core.epoch))
+    core.update()
+    assert core.offer(rollout_msg("a", 0, core.epoch)) == "accepted"  # one version old: fine
+    assert not core.ready()
+    assert core.offer(rollout_msg("a", 1, core.epoch)) == "accepted"
+    assert core.ready()  # 160 steps
+    core.update()
+    assert core.offer(rollout_msg("b", 0, core.epoch)) == "stale"  # two versions old
+    assert core.lag_hist == {0: 3, 1: 1}
+
+
+def test_learner_batch_timeout(tmp_path):
+    core = LearnerCore(config("cluster.batch_timeout_s=5"), tmp_path)
+    core.set_live({"a", "b"})
+    core.producers = {"a", "b"}
+    core.offer(rollout_msg("a", 0, core.epoch))
+    assert not core.ready()
+    assert core.ready(now=core.batch[0].received + 6)
+
+
+def test_learner_checkpoints_resume_and_evaluate_format(tmp_path):
+    core = LearnerCore(config(), tmp_path)
+    core.set_live({"a"})
+    for v in range(3):
+        core.offer(rollout_msg("a", v, core.epoch))
+        core.update()
+    core.save()
+    ck = torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=False)
+    assert {"ppo", "config", "env_steps", "iteration"} <= set(ck) and ck["config"]["cluster"]["max_policy_lag"] == 0
+    again = LearnerCore(config(), tmp_path)
+    assert again.resumed_from and again.version == 3 and again.env_steps == 240 and again.epoch != core.epoch
+    assert again.ppo.norm.count == core.ppo.norm.count
+    lines = (tmp_path / "metrics.jsonl").read_text().splitlines()
+    assert [json.loads(x)["version"] for x in lines] == [1, 2, 3]
+
+
+# ------------------------------------------------------------------------------ task manager
+def returns(worker, version, push, values):
+    return M.decode_returns(M.encode_returns(worker, 0, version, push.slots, push.task_ids, values))
+
+
+def test_task_manager_join_leave_adopt(tmp_path):
+    tm = TaskManagerCore(config(), tmp_path, log=lambda *a: None)
+    a = tm.hello("a", 4)
+    b = tm.hello("b", 4)
+    assert a.slots == [0, 1, 2, 3] and b.slots == [4, 5, 6, 7] and len(a.tracks) == 4
+    assert tm.hello("a", 4).slots == a.slots  # asking again: the same slots
+    tm.alive("a")
+    tm.alive("b")
+    tracks_b = [t.name for t in b.tracks]
+    assert tm.gone("b") == [4, 5, 6, 7] and tm.unowned() == [4, 5, 6, 7]
+    c = tm.hello("c", 6)  # takes b's slots with their tasks, then new ones
+    assert c.slots[:4] == [4, 5, 6, 7] and [t.name for t in c.tracks[:4]] == tracks_b and c.task_ids[:4] == b.task_ids
+    assert len(c.slots) == 6 and tm.tasks.capacity == 10
+    assert tm.returns(returns("b", 0, b, [1.0] * 4)) == []  # from a gone worker: ignored
+    assert tm.counts["from_gone"] == 1
+
+
+def test_task_manager_switches_and_pushes(tmp_path):
+    tm = TaskManagerCore(config("tasks.switching.rule=random", "tasks.switching.random.p=1.0", "tasks.switching.min_length=0"), tmp_path,
+                         log=lambda *a: None)
+    a = tm.hello("a", 4)
+    pushes = tm.returns(returns("a", 0, a, [1.0, 2.0, 3.0, 4.0]))
+    assert len(pushes) == 1 and not pushes[0].full and pushes[0].slots == a.slots
+    assert all(n > o for n, o in zip(pushes[0].task_ids, a.task_ids))
+    # the old task ids are stale now
+    before = tm.tasks.stale_returns
+    assert tm.returns(returns("a", 1, a, [1.0] * 4)) == []
+    assert tm.tasks.stale_returns == before + 4
+    # a worker the task manager does not know gets a full assignment
+    stranger = tm.returns(M.decode_returns(M.encode_returns("z", 0, 0, [40, 41], [0, 0], [1.0, 1.0])))
+    assert stranger[0].full and len(stranger[0].slots) == 2 and tm.workers["z"] == stranger[0].slots
+
+
+def test_task_manager_state_survives_a_restart(tmp_path):
+    cfg = config()
+    tm = TaskManagerCore(cfg, tmp_path, log=lambda *a: None)
+    a = tm.hello("a", 4)
+    for v in range(4):
+        tm.returns(returns("a", v, tm._slots_of("a"), [float(v)] * 4))
+    tm.save()
+    lengths = {s: tm.tasks.rule(s).length for s in a.slots}
+    again = TaskManagerCore(cfg, tmp_path, log=lambda *a: None)
+    assert again.resumed and again.workers == {"a": a.slots}
+    assert {s: again.tasks.rule(s).length for s in a.slots} == lengths
+    assert [again.tasks.task_id(s) for s in a.slots] == [tm.tasks.task_id(s) for s in a.slots]
+    assert again.reap(now=again.started + 1) == []  # within the grace period
+    assert again.reap(now=again.started + cfg.cluster.liveliness_grace_s + 1) == ["a"]
+    assert again.unowned() == a.slots
+    tm.close()
+    again.close()
+
+
+# ------------------------------------------------------------------------------ worker
+def test_actor_core_collects_and_respects_the_lag(tmp_path):
+    cfg = config()
+    src = LearnerCore(cfg, tmp_path)
+    actor = ActorCore(cfg, 4, seed=3)
+    assert not actor.ready
+    w = M.decode_weights(M.encode_weights(src.policy_state(), src.epoch), actor.actor_shapes())
+    actor.load_weights(w.state, w.epoch)
+    tm = TaskManagerCore(cfg, tmp_path / "tm", log=lambda *a: None)
+    p = tm.hello("w", 4)
+    actor.assign(p.slots, p.task_ids, p.tracks, full=True)
+    assert actor.may_collect()
+    c = actor.collect()
+    assert c.rollout.obs.shape == (T, 4, 40) and c.rollout.version == 0 and c.returns.shape == (4,)
+    assert np.allclose(c.returns, c.rollout.rewards.sum(0).numpy())
+    assert not actor.may_collect()  # synchronous: one rollout per version
+    assert not actor.wants(0, src.epoch) and actor.wants(1, src.epoch) and actor.wants(0, "new-learner")
+    # a partial assignment switches one slot's track
+    t = p.tracks[1]
+    n = actor.assign([p.slots[0], 999], [50, 51], [t, t], full=False)
+    assert n == 1 and actor.task_ids[0] == 50 and actor.env.tracks[0] is t and actor.ignored_slots == 1
+    tm.close()
