@@ -4,9 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 CONFIG ?= configs/experiments/generalist_state.yaml
-WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
 N      ?= 1
-ROUTER ?= tcp/127.0.0.1:7447
 
 .PHONY: venv test up down status workers bench bench-peers clean
 
@@ -23,20 +21,20 @@ venv: $(STAMP)
 test: venv
 	OMP_NUM_THREADS=1 $(BIN)/python -m pytest -q
 
-# A training cluster on this machine: router, learner, task manager and WORKERS workers in the
-# background; logs and pid files under runs/<run>/. `make down` stops it cleanly.
+# A training cluster on this machine: router, learner, task manager and WORKERS workers (default:
+# one per core) in the background; logs and pid files under runs/<run>/. `make down` stops it cleanly.
 up: venv
-	$(BIN)/python -m services.launch up --config $(CONFIG) --workers $(WORKERS) --router $(ROUTER)
+	$(BIN)/python -m services.launch up --config $(CONFIG) $(if $(WORKERS),--workers $(WORKERS)) $(if $(ROUTER),--router $(ROUTER))
 
 down:
 	$(BIN)/python -m services.launch down
 
 status: venv
-	$(BIN)/agileflight status --watch --router $(ROUTER)
+	$(BIN)/agileflight status --watch $(if $(ROUTER),--router $(ROUTER))
 
 # N more workers for the running run, on this or another machine (ROUTER=tcp/HOST:7447)
 workers: venv
-	$(BIN)/python -m services.launch workers --count $(N) --router $(ROUTER)
+	$(BIN)/python -m services.launch workers --count $(N) $(if $(ROUTER),--router $(ROUTER)) $(if $(RUN),--run $(RUN))
 
 bench: venv
 	$(BIN)/agileflight bench sim

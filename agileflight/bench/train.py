@@ -27,6 +27,7 @@ def run(args) -> list[dict]:
         env, ppo = trainer.env, trainer.ppo
         obs = env.reset()
         stats = EpisodeStats()
+        _, obs = collect(env, ppo, obs, 5, stats)  # compiles the simulator before anything is timed
 
         # split collection into simulation and inference once, on a short sample
         t_inf = t_sim = 0.0
