@@ -24,7 +24,8 @@ class ConfigError(ValueError):
     """A config file or value is wrong; the message names the file and the field."""
 
 
-def load_yaml(path: str | Path) -> dict:
+def load_yaml(path: str | Path, allow_empty: bool = True) -> dict:
+    """A YAML mapping from a file; errors name the file. An empty file is {} when allow_empty."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: no such file")
@@ -32,7 +33,7 @@ def load_yaml(path: str | Path) -> dict:
         data = yaml.load(path.read_text(), Loader=_Loader)
     except yaml.YAMLError as e:
         raise ConfigError(f"{path}: not valid YAML: {e}") from None
-    if data is None:
+    if data is None and allow_empty:
         data = {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agileflight.config import ConfigError
+from agileflight.config import ConfigError, load_yaml
 from agileflight.tracks.track import Track
 
 POS_DECIMALS = 6
@@ -205,21 +205,9 @@ def save_track(track: Track, path: str | Path, header: str = "") -> Path:
 
 
 # ---------------------------------------------------------------- reading
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml: 6x faster on spline points
-
-
 def read_yaml(path: str | Path) -> dict:
-    """A YAML mapping from a file; errors name the file (as config.load_yaml, but faster)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such file")
-    try:
-        data = yaml.load(path.read_text(), Loader=_LOADER)
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML: {e}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
-    return data
+    """A YAML mapping from a track file; an empty file is an error naming it."""
+    return load_yaml(path, allow_empty=False)
 
 
 def is_uzh(data: dict) -> bool:
