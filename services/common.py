@@ -259,3 +259,18 @@ def limit_threads(n: int = 1) -> None:
         torch.set_num_interop_threads(n)
     except RuntimeError:
         pass
+
+
+def service_main(module: str, doc: str, add_arguments, run, argv: list[str] | None = None) -> int:
+    """`python -m <module>`: parse arguments, run, and turn a config error into exit status 2."""
+    import argparse
+
+    from agileflight.config import ConfigError
+
+    p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.splitlines()[0])
+    add_arguments(p)
+    try:
+        return run(p.parse_args(argv))
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import zenoh
 
-from services.common import BLOCK, Declared, Inbox, Keys, Stop, default_id, open_session, passive_openmp, setup_logging
+from services.common import BLOCK, Declared, Inbox, Keys, Stop, default_id, open_session, passive_openmp, service_main, setup_logging
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -238,15 +238,7 @@ def _checkpoint_reply(core, index: dict, which: str) -> bytes:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from agileflight.config import ConfigError
-
-    p = argparse.ArgumentParser(prog="python -m services.learner", description=__doc__.splitlines()[0])
-    add_arguments(p)
-    try:
-        return run(p.parse_args(argv))
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    return service_main("services.learner", __doc__, add_arguments, run, argv)
 
 
 if __name__ == "__main__":
