@@ -11,9 +11,12 @@ Slots: the task manager numbers slots across the cluster; a worker holds `num_sl
 local index j <-> global slot `slots[j]`, each with the task id of its current track (echoed
 with its return so that a value earned on a track that was switched meanwhile is dropped).
 
-Policy lag: with `max_policy_lag` L a worker acts at most L + 1 rollouts with one version
-(`may_collect`); then it waits for newer weights. L = 0 is the synchronous loop: act, send,
-wait for the update.
+Policy lag: L = `max_policy_lag` = 0 is the synchronous loop: act one rollout with a
+version, send it, wait for the update's new weights. With L > 0 a worker acts again with the
+same version (at most L + 1 rollouts with one version, `may_collect`) once the learner has
+taken its last rollout into an update (the learner's `taken/1` message): it collects while
+the learner updates, and never produces a rollout that would wait behind another of its own
+and arrive too old to be used.
 """
 from __future__ import annotations
 
@@ -38,6 +41,7 @@ def worker_seed(base: int, worker: str) -> int:
 @dataclass
 class Collected:
     rollout: Rollout
+    seq: int  # this worker's rollout number
     slots: np.ndarray  # [N] global slot numbers
     task_ids: np.ndarray  # [N] task each slot flew during the rollout
     returns: np.ndarray  # [N] float64 cumulative rollout reward per slot
@@ -59,6 +63,8 @@ class ActorCore:
     has_weights: bool = False
     rollouts_this_version: int = 0
     ignored_slots: int = 0
+    seq: int = -1  # number of the last rollout collected
+    taken_seq: int = -1  # the learner has taken our rollouts up to this number
 
     def __post_init__(self) -> None:
         if self.num_slots < 1:
@@ -86,9 +92,19 @@ class ActorCore:
         self.has_weights = True
         self.rollouts_this_version = 0
 
+    def taken(self, epoch: str, seq: int) -> None:
+        """The learner (life `epoch`) took our rollouts up to `seq` into an update."""
+        if epoch == self.epoch:
+            self.taken_seq = max(self.taken_seq, int(seq))
+
     def may_collect(self) -> bool:
-        """Ready, and fewer than max_policy_lag + 1 rollouts acted with the current version."""
-        return self.ready and self.rollouts_this_version <= self.cfg.cluster.max_policy_lag
+        """Ready, and either weights not acted with yet, or (max_policy_lag > 0) fewer than
+        max_policy_lag + 1 rollouts with them and our last rollout already taken."""
+        if not self.ready:
+            return False
+        if self.rollouts_this_version == 0:
+            return True
+        return self.rollouts_this_version <= self.cfg.cluster.max_policy_lag and self.taken_seq >= self.seq
 
     # ------------------------------------------------------------------ tracks
     @property
@@ -139,10 +155,12 @@ class ActorCore:
         rollout, self.obs = collect(self.env, self.ppo, self.obs, self.cfg.rollout_steps, stats)
         returns = rollout.rewards.sum(0).to(torch.float64).numpy()
         self.rollouts_this_version += 1
+        self.seq += 1
         episodes = {"returns": stats.returns, "gates": stats.gates, "laps": stats.laps,
                     "crashed": stats.crashed, "success": stats.success, "lap_times": stats.best}
         n = len(stats.returns)
         summary = {"episodes": n, "success": float(sum(stats.success)), "crashed": float(sum(stats.crashed)),
                    "laps": float(sum(stats.laps)), "gates": float(sum(stats.gates)),
                    "return_sum": float(sum(stats.returns))}
-        return Collected(rollout, self.slots.copy(), task_ids, returns, episodes, summary, time.perf_counter() - t0)
+        return Collected(rollout, self.seq, self.slots.copy(), task_ids, returns, episodes, summary,
+                         time.perf_counter() - t0)

@@ -26,9 +26,14 @@ class ClusterConfig:
     workers: int = 0
     # slots (drones) per worker (0: num_envs / workers, at least 1)
     envs_per_worker: int = 0
-    # 0: synchronous, the paper's Algorithm 1 (every sample acted by the current policy);
-    # k > 0: asynchronous PPO, samples up to k policy versions old are used
+    # 0: synchronous, the paper's Algorithm 1 (every sample acted by the current policy; workers
+    # wait while the learner updates). k > 0: asynchronous PPO: workers collect while the
+    # learner updates and samples up to k versions old are used (decoupled clipping); more
+    # env-steps/s, but fewer gains per env-step (docs/cluster.md, "Synchronous and asynchronous")
     max_policy_lag: int = 0
+    # torch threads of the learner (0: the config's `threads`, else all cores; `make up` gives
+    # it the cores its workers leave free when max_policy_lag > 0, see local_learner_threads)
+    learner_threads: int = 0
     # env-steps per update (0: synchronous -> one rollout from every producing worker;
     # asynchronous -> num_envs x rollout_steps)
     batch_steps: int = 0
@@ -57,6 +62,7 @@ class ClusterConfig:
         require(self.workers >= 0, "cluster.workers", "must be >= 0")
         require(self.envs_per_worker >= 0, "cluster.envs_per_worker", "must be >= 0")
         require(self.max_policy_lag >= 0, "cluster.max_policy_lag", "must be >= 0")
+        require(self.learner_threads >= 0, "cluster.learner_threads", "must be >= 0")
         require(self.batch_steps >= 0, "cluster.batch_steps", "must be >= 0")
         require(self.batch_timeout_s > 0, "cluster.batch_timeout_s", "must be positive")
         require(self.weights_timeout_s > 0, "cluster.weights_timeout_s", "must be positive")
@@ -75,6 +81,15 @@ class ClusterConfig:
     def num_workers(self) -> int:
         """Workers to start on this machine."""
         return self.workers or os.cpu_count() or 1
+
+    def local_learner_threads(self, threads: int, local_workers: int) -> int:
+        """Threads for a learner that shares this machine with `local_workers` workers: synchronous
+        workers wait during updates, so it takes every core; asynchronous ones collect meanwhile,
+        so it takes the cores they leave (at least one)."""
+        if self.learner_threads or threads:
+            return self.learner_threads or threads
+        cores = os.cpu_count() or 1
+        return cores if self.max_policy_lag == 0 else max(1, cores - local_workers)
 
     def slots_per_worker(self, num_envs: int, workers: int | None = None) -> int:
         """Slots of one worker: envs_per_worker, or num_envs split over the workers."""

@@ -179,6 +179,7 @@ class LearnerCore:
         w = self.per_worker.setdefault(msg.worker, {"rollouts": 0, "accepted": 0, "last_seen": now, "timing": {}})
         w["rollouts"] += 1
         w["last_seen"] = now
+        w["seq"] = max(w.get("seq", -1), int(msg.seq))
         w["timing"] = dict(msg.timing)
         w["slots"] = int(msg.rollout.obs.shape[1])
         self.latency.append(max(0.0, now - msg.sent_at))
@@ -212,6 +213,11 @@ class LearnerCore:
         without a liveliness token never is."""
         if worker in self.live:
             self.producers.add(worker)
+
+    def taken(self) -> dict[str, int]:
+        """{worker: its last rollout seen}: what an update starting now has taken (in its batch or
+        dropped). Put as taken/1 before the update, so that workers collect while it runs."""
+        return {w: d["seq"] for w, d in self.per_worker.items() if w in self.live and "seq" in d}
 
     @property
     def batch_steps(self) -> int:

@@ -18,6 +18,7 @@ How old a sample may be is the learner's decision (`agileflight.learner`).
 | rollout/1         | worker -> learner               | one rollout of all the worker's slots |
 | returns/1         | worker -> task manager          | per-slot cumulative rollout reward, episode counts |
 | weights/1         | learner -> workers              | actor weights, normalizer, version, epoch |
+| taken/1           | learner -> workers              | each worker's last rollout the next update uses (or dropped) |
 | assign/1          | task manager -> worker          | tracks (and task ids) for some or all of its slots |
 | hello/1           | worker -> task manager (query)  | "I am W and have n slots" |
 | config/1          | learner -> worker (reply)       | the run's resolved train config |
@@ -44,7 +45,7 @@ __all__ = [
     "pack", "unpack", "peek_schema", "check_version", "check_name",
     "RolloutMessage", "ReturnsMessage", "WeightsMessage", "AssignMessage",
     "encode_rollout", "decode_rollout", "encode_returns", "decode_returns",
-    "encode_weights", "decode_weights", "encode_assign", "decode_assign",
+    "encode_weights", "decode_weights", "encode_taken", "decode_taken", "encode_assign", "decode_assign",
     "encode_hello", "decode_hello", "encode_config", "decode_config",
     "encode_status", "decode_status", "encode_checkpoint", "decode_checkpoint",
     "encode_error", "decode_error",
@@ -56,7 +57,7 @@ log = logging.getLogger("agileflight.messages")
 KINDS = ("size", "garbage", "schema", "field", "dtype", "shape", "nonfinite", "range",
          "version", "stale", "epoch", "owner")
 
-SCHEMAS = ("rollout/1", "returns/1", "weights/1", "assign/1", "hello/1", "config/1",
+SCHEMAS = ("rollout/1", "returns/1", "weights/1", "taken/1", "assign/1", "hello/1", "config/1",
            "learner_status/1", "tm_status/1", "checkpoint/1", "error/1")
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,127}$")
@@ -487,6 +488,29 @@ def decode_weights(data: bytes, template: Mapping[str, tuple[int, ...]] | None =
 
 
 # ------------------------------------------------------------------------------ assign / hello
+# ------------------------------------------------------------------------------ taken
+def encode_taken(epoch: str, version: int, taken: Mapping[str, int]) -> bytes:
+    """Put by the learner as an update starts: {worker: seq of its last rollout processed}.
+    With max_policy_lag > 0 a worker whose last rollout is taken collects the next one while
+    the learner updates, instead of waiting for the new weights (agileflight.actor)."""
+    return pack("taken/1", {"epoch": epoch, "version": int(version), "taken": {str(k): int(v) for k, v in taken.items()}})
+
+
+def decode_taken(data: bytes, limits: Limits | None = None) -> tuple[str, int, dict[str, int]]:
+    """(epoch, version of the update that starts, {worker: seq})."""
+    limits = limits or Limits()
+    m = unpack(data, "taken/1", limits)
+    _fields(m, ("epoch", "version", "taken"))
+    taken_in = _map(m, "taken")
+    if len(taken_in) > limits.max_slots:
+        raise MessageError("size", f"taken: {len(taken_in)} workers")
+    taken = {}
+    for k, v in taken_in.items():
+        check_name(k)
+        taken[k] = _int(taken_in, k)
+    return _str(m, "epoch", 64), _int(m, "version"), taken
+
+
 @dataclass
 class AssignMessage:
     worker: str

@@ -238,7 +238,7 @@ class Trainer:
                 if now - last_log >= cfg.log_every_s or self.env_steps >= cfg.total_env_steps:
                     ep = stats.summary()
                     task = self.tasks.stats()
-                    record = {"iteration": self.iteration, "env_steps": self.env_steps,
+                    record = {"iteration": self.iteration, "env_steps": self.env_steps, "time": now,
                               "wall_s": round(self.wall_before + now - self._t0, 1),
                               "env_steps_per_s": (self.env_steps - steps_at_log) / (now - t_log),
                               "collect_frac": t_collect / max(t_collect + t_update, 1e-9),

@@ -33,6 +33,7 @@ class Keys:
         self.run = run
         self.root = f"agileflight/{run}"
         self.weights = f"{self.root}/weights"
+        self.taken = f"{self.root}/taken"
         self.rollouts_all = f"{self.root}/rollouts/*"
         self.returns_all = f"{self.root}/returns/*"
         self.tasks_all = f"{self.root}/tasks/**"

@@ -24,6 +24,7 @@ from pathlib import Path
 DEFAULT_CONFIG = "configs/experiments/generalist_state.yaml"
 CURRENT = ".current"  # runs/.current: the run `up` started last (default of down/status)
 EXTRA = "workers"  # runs/workers/: workers started by `launch workers` for a run given by name only
+WORKER_NICE = 5  # workers yield to the learner (and task manager) they share a machine with
 
 
 def _env(threads: int | None = None) -> dict:
@@ -120,10 +121,12 @@ def up(args) -> int:
             _stop(run_dir, 5.0)
             return 1
     common = ["--config", args.config, "--runs-dir", str(runs), "--router", router, *overrides]
-    _start("learner", "services.learner", common, run_dir, threads=cfg.threads or None)
+    lt = cfg.cluster.local_learner_threads(cfg.threads, n)
+    _start("learner", "services.learner", [*common, f"cluster.learner_threads={lt}"], run_dir, threads=lt)
     _start("task-manager", "services.task_manager", common, run_dir, threads=1)
     for i in range(n):
-        _start(f"worker-{i}", "services.worker", ["--router", router, "--run", cfg.run, "--envs", str(envs)], run_dir, threads=1)
+        _start(f"worker-{i}", "services.worker", ["--router", router, "--run", cfg.run, "--envs", str(envs),
+                                                  "--nice", str(WORKER_NICE)], run_dir, threads=1)
     runs.mkdir(parents=True, exist_ok=True)
     (runs / CURRENT).write_text(cfg.run + "\n")
     time.sleep(1.0)
@@ -133,7 +136,8 @@ def up(args) -> int:
         _stop(run_dir, 10.0)
         return 1
     print(f"run {cfg.run} {'resumed' if resumed else 'started'}: router {router}, learner, task manager, "
-          f"{n} workers x {envs} slots ({cfg.num_envs} envs in the config, max_policy_lag {cfg.cluster.max_policy_lag})")
+          f"{n} workers x {envs} slots ({cfg.num_envs} envs in the config, max_policy_lag {cfg.cluster.max_policy_lag}, "
+          f"learner {lt} thread{'s' if lt > 1 else ''})")
     print(f"  files:   {run_dir}/ (logs/, checkpoints/, metrics.jsonl, tasks.jsonl)")
     print("  watch:   make status        (or: agileflight status --watch)")
     print("  more:    make workers N=2   (or on another machine: agileflight worker --router tcp/<this host>:PORT --count 2)")
@@ -150,7 +154,7 @@ def workers(args) -> int:
         args.router, current = local_router(runs)
         args.run = args.run or current
     run_dir = runs / (args.run or EXTRA)
-    argv = ["--router", args.router]
+    argv = ["--router", args.router, "--nice", str(WORKER_NICE)]
     if args.run:
         argv += ["--run", args.run]
     if args.envs:

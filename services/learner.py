@@ -4,7 +4,8 @@
 
 Keys (run R): subscribes `agileflight/R/rollouts/*` and the workers' liveliness
 `agileflight/R/alive/worker/*`; puts `agileflight/R/weights` after every update (and answers
-it as a queryable, for workers that join late); answers `agileflight/R/learner/status`,
+it as a queryable, for workers that join late) and, with max_policy_lag > 0,
+`agileflight/R/taken` as an update starts; answers `agileflight/R/learner/status`,
 `.../learner/config` and `.../learner/checkpoint?which=latest|best|<version>`. The batching,
 the policy-lag filter and the update are `agileflight.learner.LearnerCore`'s; this module
 only wires them to the network. Restarted on the same run directory it resumes from the
@@ -62,7 +63,7 @@ def run(args) -> int:
 
     cfg = load_config(args)
     cc = cfg.cluster
-    torch.set_num_threads(cfg.threads or os.cpu_count() or 1)
+    torch.set_num_threads(cc.learner_threads or cfg.threads or os.cpu_count() or 1)
     run_dir = Path(args.runs_dir) / cfg.run
     if args.fresh and (run_dir / "checkpoints" / "latest.pt").exists():
         log.error("%s already holds a run: drop --fresh to resume it, or choose another run name", run_dir)
@@ -144,6 +145,7 @@ def run(args) -> int:
         keys.alive_workers, lambda s: liveness.put((Keys.last(s.key_expr), s.kind == zenoh.SampleKind.PUT)),
         history=True))
     pub = d.add(session.declare_publisher(keys.weights, congestion_control=BLOCK))
+    pub_taken = d.add(session.declare_publisher(keys.taken))
     d.add(session.declare_queryable(keys.weights, on_weights_query))
     d.add(session.declare_queryable(keys.learner_all, on_learner_query))
     d.add(session.liveliness().declare_token(keys.alive("learner", ident)))
@@ -174,6 +176,8 @@ def run(args) -> int:
                     drops.drop(e, source=Keys.last(key))
                 core.time["decode"] += time.perf_counter() - t0
             if core.ready():
+                if cc.max_policy_lag > 0:
+                    pub_taken.put(M.encode_taken(core.epoch, core.version + 1, core.taken()))
                 rec = core.update()
                 t0 = time.perf_counter()
                 publish_weights()

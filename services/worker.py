@@ -8,12 +8,15 @@ Everything comes from the network: it connects, declares its liveliness token
 step all slots with the current actor, put the rollout on `agileflight/R/rollouts/<id>` and
 the per-slot returns on `agileflight/R/returns/<id>`, apply new weights
 (`agileflight/R/weights`) and new tracks (`agileflight/R/assign/<id>`) as they arrive.
-With max_policy_lag L it acts at most L + 1 rollouts with one version before it waits for
-newer weights. One torch thread. The loop body is `agileflight.actor.ActorCore`'s.
+With max_policy_lag L > 0 it collects again with the same version once the learner has
+taken its last rollout (`agileflight/R/taken`), at most L + 1 times. One torch thread; on
+a machine shared with the learner, `--nice` lets the learner have its core first.
+The loop body is `agileflight.actor.ActorCore`'s.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import threading
 import time
@@ -32,6 +35,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lease-ms", type=int, default=5000, help="Zenoh link lease (ms)")
     p.add_argument("--device", default="cpu", help="torch device of this worker's simulation and actor (default: cpu; "
                    "the learner's config.device is the learner's)")
+    p.add_argument("--nice", type=int, default=0, help="raise this process's niceness by this much (default: 0; "
+                   "`make up` gives workers 5, so that the learner they feed on the same machine keeps its core)")
     p.add_argument("--log-file", default=None)
     p.add_argument("--log-level", default="INFO")
 
@@ -44,6 +49,8 @@ def run(args) -> int:
     passive_openmp()
     log = setup_logging("worker", args.log_level, args.log_file)
     limit_threads(1)
+    if args.nice:
+        os.nice(args.nice)
     from agileflight import messages as M
 
     stop = Stop().install()
@@ -115,7 +122,9 @@ def _serve(args, log, M, stop, ident, session, d) -> int:
     wake = threading.Event()
     weights_in = Inbox(8, wake)
     assign_in = Inbox(0, wake)
+    taken_in = Inbox(8, wake)
     d.add(session.declare_subscriber(keys.weights, lambda s: weights_in.put(s.payload.to_bytes())))
+    d.add(session.declare_subscriber(keys.taken, lambda s: taken_in.put(s.payload.to_bytes())))
     d.add(session.declare_subscriber(keys.assign(ident), lambda s: assign_in.put(s.payload.to_bytes())))
     pub_roll = d.add(session.declare_publisher(keys.rollouts(ident), congestion_control=BLOCK))
     pub_ret = d.add(session.declare_publisher(keys.returns(ident), congestion_control=BLOCK))
@@ -144,6 +153,16 @@ def _serve(args, log, M, stop, ident, session, d) -> int:
             log.info("new learner (epoch %s): taking its version %d", best.epoch, best.version)
         core.load_weights(best.state, best.epoch)
         return True
+
+    def take_taken(datas) -> None:
+        for data in datas:
+            try:
+                epoch, _, taken = M.decode_taken(data, limits)
+            except M.MessageError as e:
+                drops.drop(e, source="taken")
+                continue
+            if ident in taken:
+                core.taken(epoch, taken[ident])
 
     def take_assign(datas) -> None:
         for data in datas:
@@ -183,10 +202,10 @@ def _serve(args, log, M, stop, ident, session, d) -> int:
     _wait(stop, "the task manager", log, get_assignment)
     log.info("worker %s: run %s, %d slots, version %d", ident, run_name, n, core.version)
 
-    seq = 0
     timing = {"collect_s": 0.0, "wait_s": 0.0, "encode_s": 0.0, "publish_s": 0.0}
     while not stop.is_set():
         take_weights(weights_in.drain())
+        take_taken(taken_in.drain())
         take_assign(assign_in.drain())
         if state["done"]:
             log.info("training of run %s is finished: worker exits", run_name)
@@ -198,6 +217,7 @@ def _serve(args, log, M, stop, ident, session, d) -> int:
                 wake.wait(min(0.5, max(0.0, deadline - time.monotonic())))
                 wake.clear()
                 take_weights(weights_in.drain())
+                take_taken(taken_in.drain())
                 take_assign(assign_in.drain())
                 if core.may_collect() or state["done"]:
                     break
@@ -214,15 +234,14 @@ def _serve(args, log, M, stop, ident, session, d) -> int:
         t0 = time.perf_counter()
         ep = M.episodes_to_arrays(c.episodes["returns"], c.episodes["gates"], c.episodes["laps"],
                                   c.episodes["crashed"], c.episodes["success"], c.episodes["lap_times"])
-        data = M.encode_rollout(c.rollout, ident, seq, core.epoch, c.slots, c.task_ids, ep, timing)
-        ret = M.encode_returns(ident, seq, c.rollout.version, c.slots, c.task_ids, c.returns, c.summary,
+        data = M.encode_rollout(c.rollout, ident, c.seq, core.epoch, c.slots, c.task_ids, ep, timing)
+        ret = M.encode_returns(ident, c.seq, c.rollout.version, c.slots, c.task_ids, c.returns, c.summary,
                                {"dropped": drops.total, "rollout_bytes": len(data), **timing})
         t1 = time.perf_counter()
         pub_roll.put(data)
         pub_ret.put(ret)
         timing["encode_s"] = t1 - t0
         timing["publish_s"] = time.perf_counter() - t1
-        seq += 1
     return 0
 
 

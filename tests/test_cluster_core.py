@@ -37,7 +37,7 @@ def rollout_msg(worker, version, epoch, n=4, slots=None):
 
 # ------------------------------------------------------------------------------ learner
 def test_learner_sync_batch_waits_for_every_live_producer(tmp_path):
-    core = LearnerCore(config(), tmp_path)
+    core = LearnerCore(config("cluster.max_policy_lag=0"), tmp_path)
     core.set_live({"a", "b"})
     assert core.offer(rollout_msg("a", 0, core.epoch)) == "accepted"
     assert core.ready()  # b has not produced yet: not waited for
@@ -84,8 +84,25 @@ def test_learner_async_lag_and_batch_steps(tmp_path):
     assert core.lag_hist == {0: 3, 1: 1}
 
 
+def test_learner_reports_what_an_update_takes(tmp_path):
+    core = LearnerCore(config(), tmp_path)
+    core.set_live({"a", "b"})
+    for worker, seq in (("a", 0), ("b", 0), ("a", 1)):
+        msg = rollout_msg(worker, 0, core.epoch)
+        msg.seq = seq
+        core.offer(msg)
+    stale = rollout_msg("b", 0, "previous-learner")
+    stale.seq = 7
+    core.offer(stale)  # dropped rollouts count as taken: nothing of b's is waiting
+    assert core.taken() == {"a": 1, "b": 7}
+    core.worker_left("b")
+    assert core.taken() == {"a": 1}
+    epoch, version, taken = M.decode_taken(M.encode_taken(core.epoch, core.version + 1, core.taken()))
+    assert (epoch, version, taken) == (core.epoch, 1, {"a": 1})
+
+
 def test_learner_batch_timeout(tmp_path):
-    core = LearnerCore(config("cluster.batch_timeout_s=5"), tmp_path)
+    core = LearnerCore(config("cluster.batch_timeout_s=5", "cluster.max_policy_lag=0"), tmp_path)
     core.set_live({"a", "b"})
     core.producers = {"a", "b"}
     core.offer(rollout_msg("a", 0, core.epoch))
@@ -168,7 +185,7 @@ def test_task_manager_state_survives_a_restart(tmp_path):
 
 # ------------------------------------------------------------------------------ worker
 def test_actor_core_collects_and_respects_the_lag(tmp_path):
-    cfg = config()
+    cfg = config("cluster.max_policy_lag=1")
     src = LearnerCore(cfg, tmp_path)
     actor = ActorCore(cfg, 4, seed=3)
     assert not actor.ready
@@ -181,7 +198,22 @@ def test_actor_core_collects_and_respects_the_lag(tmp_path):
     c = actor.collect()
     assert c.rollout.obs.shape == (T, 4, 40) and c.rollout.version == 0 and c.returns.shape == (4,)
     assert np.allclose(c.returns, c.rollout.rewards.sum(0).numpy())
-    assert not actor.may_collect()  # synchronous: one rollout per version
+    assert not actor.may_collect()  # the learner has not taken it yet: wait
+    actor.taken("previous-learner", 0)
+    assert not actor.may_collect()  # another learner life's word does not count
+    actor.taken(src.epoch, 0)
+    assert actor.may_collect()  # max_policy_lag 1: collect while the learner updates
+    assert actor.collect().seq == 1
+    actor.taken(src.epoch, 1)
+    assert not actor.may_collect()  # at most max_policy_lag + 1 rollouts with one version
+    actor.load_weights(w.state, w.epoch)
+    assert actor.may_collect()
+    sync = ActorCore(config("cluster.max_policy_lag=0"), 4, seed=3)
+    sync.load_weights(w.state, w.epoch)
+    sync.assign(p.slots, p.task_ids, p.tracks, full=True)
+    sync.collect()
+    sync.taken(src.epoch, 0)
+    assert not sync.may_collect()  # synchronous: one rollout per version, whatever was taken
     assert not actor.wants(0, src.epoch) and actor.wants(1, src.epoch) and actor.wants(0, "new-learner")
     # a partial assignment switches one slot's track
     t = p.tracks[1]

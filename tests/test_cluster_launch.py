@@ -83,13 +83,17 @@ def test_up_workers_down_up_again(tmp_path):
         index = json.loads((run_dir / "checkpoints" / "index.json").read_text())
         assert index["versions"][-1] == last["version"]
 
-        r = launch(runs, "up", "--config", str(CONFIG), "--router", endpoint, "--workers", "2")
-        assert r.returncode == 0 and "resumed" in r.stdout, r.stdout + r.stderr
+        # resumed asynchronous: workers collect while the learner updates (taken/1)
+        r = launch(runs, "up", "--config", str(CONFIG), "--router", endpoint, "--workers", "2", "cluster.max_policy_lag=1")
+        assert r.returncode == 0 and "resumed" in r.stdout and "max_policy_lag 1" in r.stdout, r.stdout + r.stderr
         started = pids(run_dir)
         s = wait("the resumed run", lambda: (s := status(endpoint)) and (s["learner"] or {}).get("version", 0) > last["version"]
                  and len(s["task_manager"]["workers"]) == 2 and s)
         T = s["task_manager"]
         assert T["resumed"] and s["learner"]["resumed_from"]
+        s = wait("lag-1 samples", lambda: (s := status(endpoint)) and (s["learner"] or {}).get("lag_histogram", {}).get("1")
+                 and s)
+        assert set(s["learner"]["lag_histogram"]) <= {"0", "1"}
         # the new workers took over the old slots and their tasks
         owned = sorted(x for d in T["workers"].values() for x in d["slots"])
         assert owned == list(range(8))

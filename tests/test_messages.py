@@ -189,6 +189,17 @@ def test_versions():
     assert e.value.kind == "version"
 
 
+def test_taken_round_trip_and_rejects():
+    assert M.decode_taken(M.encode_taken("e", 3, {"w-1": 4, "w-2": 0})) == ("e", 3, {"w-1": 4, "w-2": 0})
+    for bad, kind in ((M.pack("taken/1", {"epoch": "e", "version": 1, "taken": {"w 1": 2}}), "field"),
+                      (M.pack("taken/1", {"epoch": "e", "version": 1, "taken": {"w": -2}}), "range"),
+                      (M.pack("taken/1", {"epoch": "e", "version": 1, "taken": [1]}), "field"),
+                      (M.pack("taken/1", {"epoch": "e", "taken": {}}), "field")):
+        with pytest.raises(M.MessageError) as e:
+            M.decode_taken(bad)
+        assert e.value.kind == kind, bad
+
+
 def test_bad_weights_assign_returns_hello_rejected():
     cfg = PPOConfig(network=NetworkConfig(actor_hidden=[8], critic_hidden=[8]))
     ppo = PPO(D, A, cfg)

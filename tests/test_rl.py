@@ -34,6 +34,28 @@ def test_clipped_surrogate_by_hand():
     # A>0: min(r, clip(r)) A -> 1.2, 0.5 ; A<0: max -> -1.1, -0.8
     expected = -(1.2 + 0.5 - 1.1 - 0.8) / 4
     assert clipped_surrogate(ratio, adv, 0.2).item() == pytest.approx(expected)
+    w = torch.tensor([2.0, 1.0, 0.5, 1.0])
+    assert clipped_surrogate(ratio, adv, 0.2, w).item() == pytest.approx(-(2 * 1.2 + 0.5 - 0.5 * 1.1 - 0.8) / 4)
+
+
+def test_lagged_samples_clip_and_adapt_against_the_policy_at_update_start():
+    """A rollout acted by an older policy (cluster, max_policy_lag 1): the KL that adapts the
+    learning rate is the update's own step, not the distance to the behaviour policy."""
+    torch.manual_seed(0)
+    cfg = PPOConfig(minibatch=64, epochs=1, lr_schedule="constant", lr=1e-9)
+    ppo = PPO(3, 2, cfg)
+    r = tiny_rollout(N=8, T=8, version=0)
+    ppo.norm.update(r.obs)  # as the update will, so that only the actor's change counts
+    with torch.no_grad():
+        ppo.actor.log_std.add_(0.3)  # the policy that acted: 0.3 wider than the current one
+        behaviour = ppo.actor.distribution(ppo.norm(r.obs.reshape(-1, 3)))
+        r.logp = behaviour.log_prob(r.actions.reshape(-1, 2)).sum(-1).reshape(8, 8)
+        ppo.actor.log_std.sub_(0.3)
+    ppo.version = 1  # one update since: the samples are one version old
+    lagged = ppo.update(r)["approx_kl"]
+    ppo.version = 0  # the same samples presented as on-policy: measured from the behaviour
+    on_policy = ppo.update(r)["approx_kl"]
+    assert lagged < 1e-6 < 0.01 < on_policy
 
 
 def test_running_norm_matches_the_whole_batch():

@@ -31,12 +31,17 @@ def add_arguments(p) -> None:
     p.add_argument("--config", default=DEFAULT_CONFIG, help=f"experiment YAML (default: {DEFAULT_CONFIG})")
     p.add_argument("overrides", nargs="*", help=f"key=value overrides (default: {' '.join(DEFAULT_OVERRIDES)})")
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="cluster sizes to measure (default: 1 2)")
-    p.add_argument("--lags", type=int, nargs="+", default=[0], help="max_policy_lag values (default: 0, synchronous)")
+    p.add_argument("--lags", type=int, nargs="+", default=[1, 0],
+                   help="max_policy_lag values (default: 1, the cluster's default, and 0, synchronous)")
     p.add_argument("--iterations", type=int, default=6, help="timed updates per measurement (default: 6)")
     p.add_argument("--warmup", type=int, default=2, help="updates before timing starts (default: 2)")
     p.add_argument("--repeats", type=int, default=3, help="repeats; the median is reported (default: 3)")
     p.add_argument("--timeout", type=float, default=300.0, help="seconds one measurement may take (default: 300)")
     p.add_argument("--no-inprocess", action="store_true", help="skip the in-process trainer")
+    p.add_argument("--learner-threads", type=int, nargs="+", default=[0],
+                   help="torch threads of the cluster's learner (default: 0, as `make up` chooses: all cores when "
+                   "synchronous, else the cores the workers leave)")
+    p.add_argument("--worker-nice", type=int, default=5, help="niceness added to workers (default: 5, as `make up`)")
     p.add_argument("--inprocess-threads", type=int, nargs="+", default=[0],
                    help="torch threads of the in-process trainer (default: 0, the config's threads: 0 = all cores)")
     p.add_argument("--keep", help="keep the runs and logs in this folder")
@@ -113,7 +118,7 @@ def measure_inprocess(config: str, overrides: list[str], iterations: int, warmup
     if p.returncode != 0 or len(lines) < n:
         raise RuntimeError(f"in-process trainer failed (rc {p.returncode}); see {base / 'inprocess.log'}")
     lines = lines[:n]
-    return {"env_steps_per_s": _rate(lines, warmup, "wall_s"),
+    return {"env_steps_per_s": _rate(lines, warmup, "time"),
             "collect_frac": statistics.mean(x["collect_frac"] for x in lines[warmup:]),
             "threads": cfg.threads or os.cpu_count()}
 
@@ -125,12 +130,14 @@ def _status(endpoint: str, run: str) -> dict | None:
 
 
 def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, iterations: int, warmup: int,
-                    base: Path, timeout: float) -> dict:
+                    base: Path, timeout: float, learner_threads: int = 0, worker_nice: int = 5) -> dict:
     from agileflight.train import load_train_config
 
-    run = f"bench_w{workers}_lag{lag}"
+    run = f"bench_w{workers}_lag{lag}_t{learner_threads}"
     over = [*overrides, f"run={run}", "checkpoint_every=1000000", f"cluster.max_policy_lag={lag}"]
     cfg = load_train_config(config, over)
+    lt = learner_threads or cfg.cluster.local_learner_threads(cfg.threads, workers)  # 0: as `make up` does
+    over.append(f"cluster.learner_threads={lt}")
     envs = max(1, cfg.num_envs // workers)
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
     runs, logs = base / "runs", base / f"logs_{run}"
@@ -153,7 +160,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
         start("task-manager", "services.task_manager", *common, threads=1)
         for i in range(workers):
             start(f"worker-{i}", "services.worker", "--router", endpoint, "--run", run, "--envs", str(envs),
-                  "--id", f"bench-{i}", threads=1)
+                  "--id", f"bench-{i}", "--nice", str(worker_nice), threads=1)
         metrics = runs / run / "metrics.jsonl"
         end = time.monotonic() + timeout
 
@@ -194,6 +201,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
         "worker_collect_s": statistics.median(collect) if collect else None,
         "worker_wait_s": statistics.median(wait) if wait else None,
         "envs_per_worker": envs,
+        "learner_threads": lt,
     }
 
 
@@ -230,6 +238,8 @@ def run(args) -> list[dict]:
 
     overrides = list(args.overrides) or list(DEFAULT_OVERRIDES)
     _OMP_POLICY[0] = args.omp_wait_policy
+    # SIGTERM unwinds like Ctrl-C, so that the services a measurement started are stopped
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     cfg = load_train_config(args.config, overrides)
     keep = Path(args.keep) if args.keep else None
     tmp = tempfile.TemporaryDirectory(prefix="bench-cluster-") if keep is None else None
@@ -239,7 +249,7 @@ def run(args) -> list[dict]:
     say(f"bench cluster: {args.config} {' '.join(overrides)}: {cfg.num_envs} envs x {cfg.rollout_steps} steps, "
         f"{cfg.ppo.epochs} epochs; {args.warmup} + {args.iterations} updates, {args.repeats} repeats, {os.cpu_count()} cores, "
         f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
-    results: dict[tuple, list[dict]] = {}  # (mode, workers, max_policy_lag, in-process threads) -> repeats
+    results: dict[tuple, list[dict]] = {}  # (mode, workers, max_policy_lag, threads) -> repeats
     try:
         for rep in range(args.repeats):
             for threads in ([] if args.no_inprocess else args.inprocess_threads):
@@ -250,12 +260,14 @@ def run(args) -> list[dict]:
                 results.setdefault(("in-process", 0, None, threads), []).append(r)
                 say(f"  repeat {rep}: in-process, {r['threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
             for lag in args.lags:
-                for w in args.workers:
-                    d = base / f"cluster_{rep}"
-                    r = measure_cluster(args.config, overrides, w, lag, args.iterations, args.warmup, d, args.timeout)
-                    results.setdefault(("cluster", w, lag, None), []).append(r)
-                    say(f"  repeat {rep}: cluster {w} worker{'s' if w > 1 else ' '} lag {lag} "
-                        f"{r['env_steps_per_s']:>9,.0f} env-steps/s")
+                for lt in args.learner_threads:
+                    for w in args.workers:
+                        d = base / f"cluster_{rep}"
+                        r = measure_cluster(args.config, overrides, w, lag, args.iterations, args.warmup, d,
+                                            args.timeout, lt, args.worker_nice)
+                        results.setdefault(("cluster", w, lag, lt), []).append(r)
+                        say(f"  repeat {rep}: cluster {w} worker{'s' if w > 1 else ' '} lag {lag}, learner "
+                            f"{r['learner_threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
     finally:
         if tmp is not None:
             tmp.cleanup()
@@ -276,6 +288,7 @@ def run(args) -> list[dict]:
                 vals = [r[k] for r in rs if r.get(k) is not None]
                 row[k] = statistics.median(vals) if vals else None
             row["envs_per_worker"] = rs[0]["envs_per_worker"]
+            row["learner_threads"] = rs[0]["learner_threads"]
             row["lag_histogram"] = rs[-1]["lag_histogram"]
             row["dropped"] = rs[-1]["dropped"]
         rows.append(row)
@@ -284,15 +297,15 @@ def run(args) -> list[dict]:
     codec = codec_figures(args.config, overrides, max(args.workers))
     rows.append({"mode": "codec", "workers": max(args.workers), **codec})
     if not args.json:
-        print(f"\n{'':24}{'env-steps/s':>12} {'vs in-proc':>10} {'update':>7} {'collect s':>9} {'wait s':>7} "
+        print(f"\n{'':34}{'env-steps/s':>12} {'vs in-proc':>10} {'update':>7} {'collect s':>9} {'wait s':>7} "
               f"{'latency ms':>11} {'rollout MB':>10}")
         for r in rows:
             if r["mode"] == "codec":
                 continue
             name = (f"in-process, {r['threads']} threads" if r["mode"] == "in-process"
-                    else f"cluster {r['workers']}w lag {r['max_policy_lag']}")
+                    else f"cluster {r['workers']}w lag {r['max_policy_lag']}, learner {r['learner_threads']}t")
             f = lambda v, fmt: "-" if v is None else fmt.format(v)  # noqa: E731
-            print(f"{name:24}{r['env_steps_per_s']:>12,.0f} {f(r['vs_in_process'], '{:.2f}x'):>10} "
+            print(f"{name:34}{r['env_steps_per_s']:>12,.0f} {f(r['vs_in_process'], '{:.2f}x'):>10} "
                   f"{f(r.get('update_frac'), '{:.0%}'):>7} {f(r.get('worker_collect_s'), '{:.2f}'):>9} "
                   f"{f(r.get('worker_wait_s'), '{:.2f}'):>7} {f(r.get('latency_ms_median'), '{:.1f}'):>11} "
                   f"{f(r.get('rollout_bytes') and r['rollout_bytes'] / 1e6, '{:.2f}'):>10}")

@@ -119,9 +119,11 @@ def compute_gae(
     return adv, adv + values
 
 
-def clipped_surrogate(ratio: torch.Tensor, adv: torch.Tensor, clip: float) -> torch.Tensor:
-    """PPO's policy loss: mean of max(-A r, -A clip(r, 1-eps, 1+eps))."""
-    return torch.max(-adv * ratio, -adv * ratio.clamp(1 - clip, 1 + clip)).mean()
+def clipped_surrogate(ratio: torch.Tensor, adv: torch.Tensor, clip: float, weight: torch.Tensor | None = None) -> torch.Tensor:
+    """PPO's policy loss: mean of max(-A r, -A clip(r, 1-eps, 1+eps)), each sample times `weight`
+    when given (off-policy samples: the proximal policy's ratio to the behaviour policy)."""
+    loss = torch.max(-adv * ratio, -adv * ratio.clamp(1 - clip, 1 + clip))
+    return loss.mean() if weight is None else (weight * loss).mean()
 
 
 class PPO:
@@ -153,6 +155,11 @@ class PPO:
         out = torch.cat([self.critic(self.norm(flat[i:i + chunk])) for i in range(0, flat.shape[0], chunk)])
         return out.reshape(obs.shape[:-1])
 
+    @torch.no_grad()
+    def _logp(self, norm_obs: torch.Tensor, actions: torch.Tensor, chunk: int = 65536) -> torch.Tensor:
+        return torch.cat([self.actor.distribution(norm_obs[i:i + chunk]).log_prob(actions[i:i + chunk]).sum(-1)
+                          for i in range(0, norm_obs.shape[0], chunk)])
+
     def set_progress(self, fraction: float) -> None:
         """For the linear schedule: fraction of training done, in [0, 1]."""
         if self.cfg.lr_schedule == "linear":
@@ -165,7 +172,8 @@ class PPO:
         self.norm.update(obs)
 
         values = self._values(obs)
-        next_obs_values = self._values(torch.cat([obs[1:], r.last_obs.to(dev)[None]], 0))
+        # the value of the next observation: the next row's, the last row's from last_obs
+        next_obs_values = torch.cat([values[1:], self._values(r.last_obs.to(dev)[None])], 0)
         if r.trunc_t.numel():
             next_obs_values[r.trunc_t.to(dev), r.trunc_n.to(dev)] = self._values(r.trunc_obs.to(dev))
         adv, returns = compute_gae(
@@ -176,6 +184,16 @@ class PPO:
         b_obs = self.norm(obs.reshape(-1, D))
         b_act = r.actions.to(dev).reshape(-1, r.actions.shape[-1])
         b_logp = r.logp.to(dev).reshape(-1)
+        b_weight = None
+        if r.version < self.version:
+            # Samples acted by an older policy (the cluster's max_policy_lag > 0): decoupled PPO
+            # (Hilton et al. 2021). Clip against the policy as this update starts (proximal) and
+            # weight each sample by its ratio to the behaviour policy. The KL that adapts the
+            # learning rate is then the update's own step, not the lag's: measured from the
+            # behaviour policy, it starts at the previous update's KL and starves the lr.
+            b_prox = self._logp(b_obs, b_act)
+            b_weight = (b_prox - b_logp).exp()
+            b_logp = b_prox
         b_adv = adv.reshape(-1)
         b_ret = returns.reshape(-1)
         n = b_obs.shape[0]
@@ -194,7 +212,7 @@ class PPO:
                 a = b_adv[idx]
                 if cfg.normalize_advantages:
                     a = (a - a.mean()) / (a.std() + 1e-8)
-                pg_loss = clipped_surrogate(ratio, a, cfg.clip)
+                pg_loss = clipped_surrogate(ratio, a, cfg.clip, None if b_weight is None else b_weight[idx])
                 v_loss = 0.5 * (self.critic(b_obs[idx]) - b_ret[idx]).pow(2).mean()
                 entropy = dist.entropy().sum(-1).mean()
                 loss = pg_loss + cfg.value_coef * v_loss - cfg.entropy_coef * entropy
