@@ -172,6 +172,20 @@ def query(session: zenoh.Session, selector: str, payload: bytes | None = None, t
 BLOCK = zenoh.CongestionControl.BLOCK
 
 
+def fetch_config(session: zenoh.Session, run: str, log: logging.Logger):
+    """The run's resolved TrainConfig, asked of its learner once; None when no learner answers
+    with a valid one (a bad reply is logged and skipped)."""
+    from agileflight import messages as M
+
+    for _, data, ok in query(session, Keys(run).learner_config, timeout=2.0):
+        if ok:
+            try:
+                return M.decode_config(data)[1]
+            except M.MessageError as e:
+                log.warning("bad config reply: %s", e)
+    return None
+
+
 # ------------------------------------------------------------------------------ process
 class Stop(threading.Event):
     """Set by SIGTERM or SIGINT: the service finishes cleanly."""
@@ -260,6 +274,30 @@ def limit_threads(n: int = 1) -> None:
         torch.set_num_interop_threads(n)
     except RuntimeError:
         pass
+
+
+def add_service_arguments(p, config_help: str, fresh_help: str) -> None:
+    """The command-line arguments the learner and the task manager share."""
+    p.add_argument("--config", help=config_help)
+    p.add_argument("overrides", nargs="*", help="key=value overrides of the config")
+    p.add_argument("--run", help="run name (default: the config's)")
+    p.add_argument("--runs-dir", default="runs", help="where runs live (default: runs)")
+    p.add_argument("--router", help="router endpoint (default: the config's cluster.router)")
+    p.add_argument("--zenoh-config", default=None, help="json5 with more Zenoh settings (default: cluster.zenoh_config)")
+    p.add_argument("--fresh", action="store_true", help=fresh_help)
+    p.add_argument("--log-file", default=None)
+    p.add_argument("--log-level", default="INFO")
+
+
+def config_from_arguments(args, config: str | Path | None = None):
+    """The TrainConfig of `config` (default: --config) with the key=value overrides and --run;
+    None when there is no config file to read."""
+    from agileflight.train import load_train_config
+
+    config = config or args.config
+    if not config:
+        return None
+    return load_train_config(config, list(args.overrides or []) + ([f"run={args.run}"] if args.run else []))
 
 
 def service_main(module: str, doc: str, add_arguments, run, argv: list[str] | None = None) -> int:

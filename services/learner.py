@@ -22,34 +22,24 @@ from pathlib import Path
 
 import zenoh
 
-from services.common import BLOCK, Declared, Inbox, Keys, Stop, default_id, open_session, passive_openmp, service_main, setup_logging
+from services.common import (BLOCK, Declared, Inbox, Keys, Stop, add_service_arguments, config_from_arguments, default_id,
+                             open_session, passive_openmp, service_main, setup_logging)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", help="experiment YAML (default: runs/<run>/config.yaml of a run that exists)")
-    p.add_argument("overrides", nargs="*", help="key=value overrides of the config")
-    p.add_argument("--run", help="run name (default: the config's)")
-    p.add_argument("--runs-dir", default="runs", help="where runs live (default: runs)")
-    p.add_argument("--router", help="router endpoint (default: the config's cluster.router)")
-    p.add_argument("--zenoh-config", default=None, help="json5 with more Zenoh settings (default: cluster.zenoh_config)")
-    p.add_argument("--fresh", action="store_true", help="do not resume from runs/<run>/checkpoints (refuse if one exists)")
-    p.add_argument("--log-file", default=None)
-    p.add_argument("--log-level", default="INFO")
+    add_service_arguments(p, "experiment YAML (default: runs/<run>/config.yaml of a run that exists)",
+                          "do not resume from runs/<run>/checkpoints (refuse if one exists)")
 
 
 def load_config(args):
     """The run's TrainConfig: --config (+ overrides), else the resolved config of runs/<run>/."""
     from agileflight.config import ConfigError
-    from agileflight.train import load_train_config
 
-    overrides = list(args.overrides or [])
-    if args.run:
-        overrides.append(f"run={args.run}")
-    if args.config:
-        return load_train_config(args.config, overrides)
-    if args.run and (Path(args.runs_dir) / args.run / "config.yaml").exists():
-        return load_train_config(Path(args.runs_dir) / args.run / "config.yaml", overrides)
-    raise ConfigError("give --config, or --run of a run that exists under --runs-dir")
+    saved = Path(args.runs_dir) / args.run / "config.yaml" if args.run else None
+    cfg = config_from_arguments(args) or (config_from_arguments(args, saved) if saved and saved.exists() else None)
+    if cfg is None:
+        raise ConfigError("give --config, or --run of a run that exists under --runs-dir")
+    return cfg
 
 
 def run(args) -> int:

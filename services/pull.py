@@ -11,25 +11,19 @@ import sys
 import tempfile
 from pathlib import Path
 
-from services.common import Keys, open_session, query
-from services.status import EXIT_NO_CLUSTER, pick_run
+from services.common import Keys, query
+from services.status import EXIT_NO_CLUSTER, open_run
 
 
 def run(args) -> int:
     from agileflight import messages as M
 
     which = "best" if args.best else (str(args.version) if args.version is not None else "latest")
-    try:
-        session = open_session("client", args.router, config_file=args.zenoh_config, wait_s=args.timeout)
-    except ConnectionError as e:
-        print(f"error: no cluster: {e}", file=sys.stderr)
+    opened = open_run(args)
+    if opened is None:
         return EXIT_NO_CLUSTER
+    session, run_name = opened
     try:
-        try:
-            run_name = pick_run(session, args.run, args.runs_dir, args.timeout)
-        except LookupError as e:
-            print(f"error: no cluster: {e} at {args.router}", file=sys.stderr)
-            return EXIT_NO_CLUSTER
         replies = query(session, f"{Keys(run_name).learner_checkpoint}?which={which}", timeout=max(args.timeout, 30.0))
     finally:
         session.close()

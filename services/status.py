@@ -41,23 +41,35 @@ def pick_run(session, run: str | None, runs_dir: str, timeout: float) -> str:
     raise LookupError(f"several runs answer ({', '.join(runs)}): pass --run")
 
 
+def open_run(args, hint: str = ""):
+    """(session, run) for --router, --run (or the run that answers), --zenoh-config and
+    --timeout; None, after saying why on stderr, when no cluster answers. `hint` ends the message."""
+    try:
+        session = open_session("client", args.router, config_file=args.zenoh_config, wait_s=args.timeout)
+    except ConnectionError as e:
+        print(f"error: no cluster: {e}{hint}", file=sys.stderr)
+        return None
+    try:
+        return session, pick_run(session, args.run, args.runs_dir, args.timeout)
+    except LookupError as e:
+        session.close()
+        print(f"error: no cluster: {e} at {args.router}{hint}", file=sys.stderr)
+        return None
+
+
 def snapshot(session, run: str, router: str, timeout: float = 3.0) -> dict:
     from agileflight import messages as M
 
     keys = Keys(run)
     out = {"run": run, "router": router, "time": time.time(), "learner": None, "task_manager": None, "workers": []}
-    for _, data, ok in query(session, keys.learner_status, timeout=timeout):
-        if ok:
-            try:
-                out["learner"] = M.decode_status(data, "learner_status/1")
-            except M.MessageError as e:
-                out["learner_error"] = str(e)
-    for _, data, ok in query(session, keys.tasks_status, timeout=timeout):
-        if ok:
-            try:
-                out["task_manager"] = M.decode_status(data, "tm_status/1")
-            except M.MessageError as e:
-                out["task_manager_error"] = str(e)
+    for name, key, schema in (("learner", keys.learner_status, "learner_status/1"),
+                              ("task_manager", keys.tasks_status, "tm_status/1")):
+        for _, data, ok in query(session, key, timeout=timeout):
+            if ok:
+                try:
+                    out[name] = M.decode_status(data, schema)
+                except M.MessageError as e:
+                    out[f"{name}_error"] = str(e)
     alive: dict[str, list[str]] = {}
     for r in session.liveliness().get(keys.alive_all, timeout=timeout):
         if r.ok is not None:
@@ -151,17 +163,11 @@ def render(s: dict):
 
 def run(args) -> int:
     router = args.router
-    try:
-        session = open_session("client", router, config_file=args.zenoh_config, wait_s=args.timeout)
-    except ConnectionError as e:
-        print(f"error: no cluster: {e} (start one with `make up`, or pass --router)", file=sys.stderr)
+    opened = open_run(args, " (start one with `make up`, or pass --router)")
+    if opened is None:
         return EXIT_NO_CLUSTER
+    session, run_name = opened
     try:
-        try:
-            run_name = pick_run(session, args.run, args.runs_dir, args.timeout)
-        except LookupError as e:
-            print(f"error: no cluster: {e} at {router} (start one with `make up`)", file=sys.stderr)
-            return EXIT_NO_CLUSTER
         s = snapshot(session, run_name, router, args.timeout)
         if s["learner"] is None and s["task_manager"] is None:
             print(f"error: no cluster: neither the learner nor the task manager of run {run_name} answered at {router}",

@@ -20,20 +20,13 @@ from pathlib import Path
 
 import zenoh
 
-from services.common import (BLOCK, Declared, Inbox, Keys, Stop, default_id,
-                             open_session, passive_openmp, query, service_main, setup_logging)
+from services.common import (BLOCK, Declared, Inbox, Keys, Stop, add_service_arguments, config_from_arguments, default_id,
+                             fetch_config, open_session, passive_openmp, service_main, setup_logging)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", help="experiment YAML (default: the learner's config, fetched over Zenoh)")
-    p.add_argument("overrides", nargs="*", help="key=value overrides of the config")
-    p.add_argument("--run", help="run name (default: the config's)")
-    p.add_argument("--runs-dir", default="runs", help="where runs live (default: runs)")
-    p.add_argument("--router", help="router endpoint (default: the config's cluster.router)")
-    p.add_argument("--zenoh-config", default=None, help="json5 with more Zenoh settings (default: cluster.zenoh_config)")
-    p.add_argument("--fresh", action="store_true", help="ignore a saved state (runs/<run>/task_manager.json)")
-    p.add_argument("--log-file", default=None)
-    p.add_argument("--log-level", default="INFO")
+    add_service_arguments(p, "experiment YAML (default: the learner's config, fetched over Zenoh)",
+                          "ignore a saved state (runs/<run>/task_manager.json)")
 
 
 def run(args) -> int:
@@ -42,15 +35,8 @@ def run(args) -> int:
     from agileflight import messages as M
 
     stop = Stop().install()
-    cfg = None
-    if args.config:
-        from agileflight.train import load_train_config
-
-        overrides = list(args.overrides or [])
-        if args.run:
-            overrides.append(f"run={args.run}")
-        cfg = load_train_config(args.config, overrides)
-    elif not args.run or not args.router:
+    cfg = config_from_arguments(args)
+    if cfg is None and (not args.run or not args.router):
         print("error: give --config, or --run and --router to take the learner's config", file=sys.stderr)
         return 2
     cc = cfg.cluster if cfg else None
@@ -64,11 +50,8 @@ def run(args) -> int:
     d = Declared(session)
     try:
         if cfg is None:
-            keys = Keys(args.run)
             while cfg is None and not stop.is_set():
-                for _, data, ok in query(session, keys.learner_config, timeout=2.0):
-                    if ok:
-                        _, cfg, _ = M.decode_config(data)
+                cfg = fetch_config(session, args.run, log)
                 if cfg is None:
                     log.info("waiting for the learner's config ...")
                     stop.wait(1.0)

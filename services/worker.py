@@ -21,8 +21,8 @@ import sys
 import threading
 import time
 
-from services.common import (BLOCK, DEFAULT_ROUTER, Declared, Inbox, Keys, Stop, default_id, limit_threads, local_router,
-                             open_session, passive_openmp, query, setup_logging)
+from services.common import (BLOCK, DEFAULT_ROUTER, Declared, Inbox, Keys, Stop, default_id, fetch_config, limit_threads,
+                             local_router, open_session, passive_openmp, query, setup_logging)
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--router", default=None, help="router endpoint (default: that of the run `make up` started here "
@@ -100,15 +100,7 @@ def _serve(args, log, M, stop, ident, session, d) -> int:
     d.add(session.liveliness().declare_token(keys.alive("worker", ident)))
 
     # the run's config, from the learner
-    def get_config():
-        for _, data, ok in query(session, keys.learner_config, timeout=2.0):
-            if ok:
-                try:
-                    return M.decode_config(data)
-                except M.MessageError as e:
-                    log.warning("bad config reply: %s", e)
-        return None
-    _, cfg, _ = _wait(stop, f"the learner of run {run_name}", log, get_config)
+    cfg = _wait(stop, f"the learner of run {run_name}", log, lambda: fetch_config(session, run_name, log))
     cfg.device = args.device
     cc = cfg.cluster
 
