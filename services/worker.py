@@ -194,11 +194,14 @@ def _serve(args, log, M, stop, ident, session, d) -> int:
     _wait(stop, "the task manager", log, get_assignment)
     log.info("worker %s: run %s, %d slots, version %d", ident, run_name, n, core.version)
 
-    timing = {"collect_s": 0.0, "wait_s": 0.0, "encode_s": 0.0, "publish_s": 0.0}
-    while not stop.is_set():
+    def take_all() -> None:
         take_weights(weights_in.drain())
         take_taken(taken_in.drain())
         take_assign(assign_in.drain())
+
+    timing = {"collect_s": 0.0, "wait_s": 0.0, "encode_s": 0.0, "publish_s": 0.0}
+    while not stop.is_set():
+        take_all()
         if state["done"]:
             log.info("training of run %s is finished: worker exits", run_name)
             break
@@ -208,9 +211,7 @@ def _serve(args, log, M, stop, ident, session, d) -> int:
             while not stop.is_set() and time.monotonic() < deadline:
                 wake.wait(min(0.5, max(0.0, deadline - time.monotonic())))
                 wake.clear()
-                take_weights(weights_in.drain())
-                take_taken(taken_in.drain())
-                take_assign(assign_in.drain())
+                take_all()
                 if core.may_collect() or state["done"]:
                     break
             timing["wait_s"] = time.perf_counter() - t0

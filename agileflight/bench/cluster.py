@@ -31,8 +31,8 @@ def add_arguments(p) -> None:
     p.add_argument("--config", default=DEFAULT_CONFIG, help=f"experiment YAML (default: {DEFAULT_CONFIG})")
     p.add_argument("overrides", nargs="*", help=f"key=value overrides (default: {' '.join(DEFAULT_OVERRIDES)})")
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="cluster sizes to measure (default: 1 2)")
-    p.add_argument("--lags", type=int, nargs="+", default=[1, 0],
-                   help="max_policy_lag values (default: 1, the cluster's default, and 0, synchronous)")
+    p.add_argument("--lags", type=int, nargs="+", default=[0, 1],
+                   help="max_policy_lag values (default: 0, synchronous, the cluster's default, and 1)")
     p.add_argument("--iterations", type=int, default=6, help="timed updates per measurement (default: 6)")
     p.add_argument("--warmup", type=int, default=2, help="updates before timing starts (default: 2)")
     p.add_argument("--repeats", type=int, default=3, help="repeats; the median is reported (default: 3)")
