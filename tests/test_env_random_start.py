@@ -114,3 +114,51 @@ def test_jittered_random_starts_stay_around_the_gate_they_were_drawn_for():
     jit = torch.tensor(EnvConfig().start_jitter)
     assert (d.abs() <= jit + 1e-5).all()
     assert (d.abs() > 0.5 * jit).any()  # the jitter is applied on top
+
+
+def wide_square() -> Track:
+    """The square in an arena large enough that no random pose is clamped into bounds."""
+    t = square()
+    t.bounds = np.array([-30.0, -30.0, 0.0, 30.0, 30.0, 12.0])
+    return t
+
+
+def test_random_poses_lie_in_front_of_the_gate_they_were_drawn_for():
+    cfg = EnvConfig(random_start_gate=0.3, random_start_pose=0.4, start_jitter=(0.0, 0.0, 0.0))
+    e = RacingEnv(cfg, [wide_square()] * SLOTS, seed=7)
+    e.reset(training=True)
+    t = e.tracks[0]
+    pos = e.sim.state.pos.double().numpy()
+    quat = e.sim.state.quat.double().numpy()
+    k = e.next_gate.numpy()
+    at_start = np.linalg.norm(pos - t.start_position, axis=1) < 1e-5
+    behind = np.linalg.norm(pos - (t.positions - 2.0 * t.pass_directions)[k], axis=1) < 1e-5
+    posed = ~at_start & ~behind
+    sd = math.sqrt(0.4 * 0.6 / SLOTS)
+    assert abs(posed.mean() - 0.4) < 4 * sd and abs(behind.mean() - 0.3) < 4 * sd
+    rel = pos[posed] - t.positions[k[posed]]
+    horizontal = np.linalg.norm(rel[:, :2], axis=1)
+    lo, hi = cfg.start_pose_distance
+    assert (horizontal >= lo - 1e-4).all() and (horizontal <= hi + 1e-4).all()
+    assert horizontal.max() > lo + 0.9 * (hi - lo)  # the whole range is used
+    assert (np.abs(rel[:, 2]) <= cfg.start_pose_height + 1e-4).all()
+    # in front of the gate: within the bearing of its axis, on the side it is entered from
+    back = -t.pass_directions[k[posed], :2]
+    cos_off = (rel[:, :2] * back).sum(1) / horizontal
+    assert (cos_off >= math.cos(math.radians(cfg.start_pose_bearing_deg)) - 1e-4).all()
+    yaw = 2 * np.arctan2(quat[posed, 3], quat[posed, 0])
+    facing = np.arctan2(-rel[:, 1], -rel[:, 0])
+    off = np.angle(np.exp(1j * (yaw - facing)))
+    assert (np.abs(off) <= math.radians(cfg.start_pose_heading_deg) + 1e-4).all()
+    assert np.abs(off).max() > 0.8 * math.radians(cfg.start_pose_heading_deg)
+    assert np.bincount(k[posed], minlength=4).min() > 0.15 * posed.sum()  # every gate is drawn
+    assert np.allclose(e.dist.numpy()[posed], np.linalg.norm(rel, axis=1), atol=1e-4)
+    e.reset(training=False)
+    assert (np.linalg.norm(e.sim.state.pos.double().numpy() - t.start_position, axis=1) < 1e-5).all()
+
+
+def test_random_start_rates_are_checked():
+    with pytest.raises(ValueError, match="random_start_pose"):
+        EnvConfig(random_start_gate=0.6, random_start_pose=0.5)
+    with pytest.raises(ValueError, match="start_pose_distance"):
+        EnvConfig(start_pose_distance=(3.0, 1.0))

@@ -31,9 +31,10 @@ def test_each_reward_term_by_hand():
 
 def test_no_pass_pays_nothing_and_lowpass_gain():
     cfg = RewardConfig()
-    t = reward_terms(cfg, torch.tensor([1.0]), torch.tensor([1.0]), torch.tensor([False]), torch.tensor([0.0]),
-                     torch.tensor([0.75]), torch.tensor([False]), torch.zeros(1, 3), torch.ones(3),
-                     torch.zeros(1, 4), torch.zeros(1, 4))
+    t = reward_terms(cfg, dist_before=torch.tensor([1.0]), dist_after=torch.tensor([1.0]),
+                     passed=torch.tensor([False]), error=torch.tensor([0.0]), half_size=torch.tensor([0.75]),
+                     crashed=torch.tensor([False]), omega=torch.zeros(1, 3), max_rates=torch.ones(3),
+                     action=torch.zeros(1, 4), action_filtered=torch.zeros(1, 4))
     assert all(v.item() == 0 for v in t.values())
     assert cfg.lowpass_gain(0.02) == pytest.approx(1 - math.exp(-2 * math.pi * 6 * 0.02))
 
@@ -152,3 +153,9 @@ def test_bad_action_shape():
     env.reset()
     with pytest.raises(ValueError, match="action"):
         env.step(torch.zeros(2, 4))
+
+
+def test_reward_terms_take_their_tensors_by_name_only():
+    one = torch.tensor([1.0])
+    with pytest.raises(TypeError):
+        reward_terms(RewardConfig(), one, one)  # eleven same-shaped tensors: positions would swap silently

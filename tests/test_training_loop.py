@@ -2,13 +2,10 @@
 a checkpoint, and `Trainer(..., resume=True)` for the rest. Weights (torch.equal), optimizer,
 normalizer and every logged figure that is not a clock must come out the same.
 
-A checkpoint holds the PPO state, the task set, the torch and env RNG states and the
-counters, but not the state of the environment's slots (drone states, step counters, next
-gates, episode sums), and `Trainer.train()` starts with `env.reset()`. So a resumed run is
-bit-for-bit only where no episode straddles the checkpoint and the fresh reset draws no
-different start: the first test pins that case down (every piece that is checkpointed is
-restored exactly), the second is the general case and is expected to fail until the
-environment's state travels in the checkpoint.
+A checkpoint holds the PPO state, the task set, the torch RNG, the counters and the
+environment's slots (drone states, step counters, next gates, episode sums, its random
+streams; a recurrent actor's memory), so an episode that straddles the checkpoint goes on
+after the resume as it would have without the stop.
 """
 import json
 
@@ -23,13 +20,13 @@ ENVS, STEPS, ITERS = 8, 10, 4  # 4 iterations of 8 slots x 10 steps; the stop is
 CLOCKS = {"time", "wall_s", "env_steps_per_s", "collect_frac"}  # wall-clock figures, never compared
 
 
-def tiny(lr_schedule: str, max_steps: int, jitter: float) -> TrainConfig:
+def tiny(lr_schedule: str, max_steps: int, jitter: float, actor: str = "mlp") -> TrainConfig:
     return from_dict(TrainConfig, {
         "run": "r", "seed": 3, "num_envs": ENVS, "rollout_steps": STEPS, "total_env_steps": ENVS * STEPS * ITERS,
         "threads": 1, "log_every_s": 0.0, "checkpoint_every": ITERS // 2,
         "env": {"max_steps": max_steps, "start_jitter": [jitter] * 3, "sim": {"compile": False}},
         "ppo": {"minibatch": 40, "epochs": 2, "lr_schedule": lr_schedule,
-                "network": {"actor_hidden": [16, 16], "critic_hidden": [16, 16]}},
+                "network": {"actor": actor, "actor_hidden": [16, 16], "critic_hidden": [16, 16]}},
         "tasks": {"tracks": ["oval"]},
     })
 
@@ -113,11 +110,9 @@ def test_resume_is_bit_for_bit_when_no_episode_straddles_the_checkpoint(tmp_path
     compare(a, b, tmp_path / "a", tmp_path / "b")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the checkpoint does not hold the environment's slots and Trainer.train() resets every slot: "
-    "an episode that straddles the checkpoint restarts, and the restart draws new jittered starts"))
-def test_resume_is_bit_for_bit_when_episodes_straddle_the_checkpoint(tmp_path):
-    cfg = tiny("adaptive", max_steps=15, jitter=0.3)  # the stop (step 20) falls inside the second episode
+@pytest.mark.parametrize("actor", ["mlp", "lstm"])
+def test_resume_is_bit_for_bit_when_episodes_straddle_the_checkpoint(tmp_path, actor):
+    cfg = tiny("adaptive", max_steps=15, jitter=0.3, actor=actor)  # the stop (step 20) falls inside the second episode
     a = straight(cfg, tmp_path / "a")
     b = stopped_then_resumed(cfg, tmp_path / "b")
     compare(a, b, tmp_path / "a", tmp_path / "b")

@@ -13,6 +13,8 @@ nothing is rendered and `env.image` is None.
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,6 +41,13 @@ class EnvConfig:
     max_steps: int = 1500  # episode step limit (truncation, bootstrapped)
     start_jitter: tuple[float, float, float] = (0.8, 0.8, 0.6)  # uniform +- around the start [m]
     random_start_gate: float = 0.0  # probability that a training episode starts before a random gate
+    # probability that a training episode starts from a random pose in front of a random gate
+    # (as tracks people design start wherever they like, not lined up with gate 0)
+    random_start_pose: float = 0.0
+    start_pose_distance: tuple[float, float] = (1.5, 8.0)  # from the gate's centre [m]
+    start_pose_bearing_deg: float = 75.0  # at most this far off the gate's axis, seen from the gate
+    start_pose_height: float = 2.0  # +- around the gate's centre [m]
+    start_pose_heading_deg: float = 60.0  # yaw at most this far off facing the gate
     max_gates: int = 10  # gate rows are padded to this width so any track fits a slot
     observation: str = "state"  # state | vision (also render env.image every step)
     # the onboard image (camera, gates drawn, grey levels); its camera's tilt is also the
@@ -51,6 +60,14 @@ class EnvConfig:
         require(self.max_steps > 0, "max_steps", f"must be positive, got {self.max_steps}")
         require(all(j >= 0 for j in self.start_jitter), "start_jitter", "must be >= 0")
         require(0.0 <= self.random_start_gate <= 1.0, "random_start_gate", "must be in [0, 1]")
+        require(0.0 <= self.random_start_pose <= 1.0, "random_start_pose", "must be in [0, 1]")
+        require(self.random_start_gate + self.random_start_pose <= 1.0, "random_start_pose",
+                "random_start_gate + random_start_pose must be at most 1")
+        lo, hi = self.start_pose_distance
+        require(0.0 < lo <= hi, "start_pose_distance", f"must be 0 < min <= max, got {self.start_pose_distance}")
+        require(0.0 <= self.start_pose_bearing_deg < 90.0, "start_pose_bearing_deg", "must be in [0, 90)")
+        require(self.start_pose_height >= 0.0, "start_pose_height", "must be >= 0")
+        require(0.0 <= self.start_pose_heading_deg <= 180.0, "start_pose_heading_deg", "must be in [0, 180]")
 
 
 class RacingEnv:
@@ -81,7 +98,7 @@ class RacingEnv:
         self.ep_best_lap = torch.full((n,), float("inf"), **f32)
         self.ep_terms = {k: torch.zeros(n, **f32) for k in TERMS}
         self.hover_action = (2.0 * self.sim.params.hover_thrust() / self.sim.params.thrust_max - 1.0).to(dev)
-        self.random_start = cfg.random_start_gate
+        self.random_start = cfg.random_start_gate + cfg.random_start_pose
         self._obs = None
         self.renderer = GateRenderer(cfg.image, cfg.sim.gate) if cfg.observation == "vision" else None
         self.image: torch.Tensor | None = None  # [N, H, W] uint8 with observation: vision
@@ -117,6 +134,35 @@ class RacingEnv:
             raise RuntimeError("observation(): call reset() first")
         return self._obs
 
+    # ---------------------------------------------------------------- state
+    SLOT_STATE = ("next_gate", "steps", "action", "action_filtered", "dist", "last_gate0",
+                  "ep_return", "ep_gates", "ep_laps", "ep_best_lap")
+
+    def state_dict(self) -> dict:
+        """Every slot's episode as it stands and the random streams: with the same tracks
+        set, load_state_dict continues each episode where it was (a bit-for-bit resume)."""
+        if self._obs is None:
+            raise RuntimeError("state_dict(): call reset() first")
+        s = self.sim.state
+        return {"sim": {k: v.clone() for k, v in zip(("pos", "quat", "vel", "omega", "motors"), s.as_tuple())},
+                "slots": {k: getattr(self, k).clone() for k in self.SLOT_STATE},
+                "ep_terms": {k: v.clone() for k, v in self.ep_terms.items()},
+                "obs": self._obs.clone(), "gen": self.gen.get_state(), "sim_gen": self.sim.generator.get_state()}
+
+    def load_state_dict(self, state: dict) -> None:
+        n = state["obs"].shape[0]
+        if n != self.num:
+            raise ValueError(f"load_state_dict: the state holds {n} slots, this env has {self.num}")
+        for k, v in state["sim"].items():
+            setattr(self.sim.state, k, v.to(self.device).clone())
+        for k in self.SLOT_STATE:
+            setattr(self, k, state["slots"][k].to(self.device).clone())
+        self.ep_terms = {k: v.to(self.device).clone() for k, v in state["ep_terms"].items()}
+        self._obs = state["obs"].to(self.device).clone()
+        self.gen.set_state(state["gen"])
+        self.sim.generator.set_state(state["sim_gen"])
+        self._render()
+
     # ---------------------------------------------------------------- reset
     def _reset_slots(self, idx: torch.Tensor, training_start: bool = True) -> None:
         n = idx.numel()
@@ -126,17 +172,7 @@ class RacingEnv:
         yaw = self.start_yaw[idx].clone()
         nxt = torch.zeros(n, dtype=torch.long, device=self.device)
         if training_start and self.random_start > 0:
-            pick = torch.rand(n, generator=self.gen).to(self.device) < self.random_start
-            if bool(pick.any()):
-                count = self.gates.count[idx]
-                k = (torch.rand(n, generator=self.gen).to(self.device) * count).long().clamp(max=count - 1)
-                rows = idx
-                c = self.gates.centers[rows, k]
-                gy = self.gates.yaws[rows, k]
-                behind = c - 2.0 * torch.stack([torch.cos(gy), torch.sin(gy), torch.zeros_like(gy)], -1)
-                pos = torch.where(pick[:, None], behind, pos)
-                yaw = torch.where(pick, gy, yaw)
-                nxt = torch.where(pick, k, nxt)
+            pos, yaw, nxt = self._training_starts(idx, pos, yaw, nxt)
         jitter = torch.tensor(self.cfg.start_jitter, dtype=torch.float32, device=self.device)
         pos = pos + (torch.rand(n, 3, generator=self.gen).to(self.device) * 2 - 1) * jitter
         pos = torch.maximum(torch.minimum(pos, self.safe_hi[idx]), self.safe_lo[idx])
@@ -157,6 +193,39 @@ class RacingEnv:
         for v in self.ep_terms.values():
             v[idx] = 0.0
 
+    def _rand(self, *shape: int) -> torch.Tensor:
+        return torch.rand(*shape, generator=self.gen).to(self.device)
+
+    def _training_starts(self, idx, pos, yaw, nxt):
+        """Training episodes that do not start at the track's start: with probability
+        random_start_gate 2 m behind a random gate, facing it; with random_start_pose from a
+        random pose in front of a random gate (distance, bearing off its axis, height, heading)."""
+        cfg, n = self.cfg, idx.numel()
+        u = self._rand(n)
+        at_gate = u < cfg.random_start_gate
+        at_pose = (u >= cfg.random_start_gate) & (u < self.random_start)
+        if not bool((at_gate | at_pose).any()):
+            return pos, yaw, nxt
+        count = self.gates.count[idx]
+        k = (self._rand(n) * count).long().clamp(max=count - 1)
+        c = self.gates.centers[idx, k]
+        gy = self.gates.yaws[idx, k]
+        behind = c - 2.0 * torch.stack([torch.cos(gy), torch.sin(gy), torch.zeros_like(gy)], -1)
+        pos = torch.where(at_gate[:, None], behind, pos)
+        yaw = torch.where(at_gate, gy, yaw)
+        if bool(at_pose.any()):
+            lo, hi = cfg.start_pose_distance
+            dist = lo + (hi - lo) * self._rand(n)
+            bearing = gy + math.pi + math.radians(cfg.start_pose_bearing_deg) * (2 * self._rand(n) - 1)
+            dz = cfg.start_pose_height * (2 * self._rand(n) - 1)
+            posed = c + torch.stack([dist * torch.cos(bearing), dist * torch.sin(bearing), dz], -1)
+            facing = torch.atan2(c[:, 1] - posed[:, 1], c[:, 0] - posed[:, 0])
+            posed_yaw = facing + math.radians(cfg.start_pose_heading_deg) * (2 * self._rand(n) - 1)
+            pos = torch.where(at_pose[:, None], posed, pos)
+            yaw = torch.where(at_pose, posed_yaw, yaw)
+        nxt = torch.where(at_gate | at_pose, k, nxt)
+        return pos, yaw, nxt
+
     def _observe(self) -> torch.Tensor:
         s = self.sim.state
         return state_observation(s.quat, s.vel, s.omega, self.action, s.pos, self.corners, self.next_gate, self.gates.count)
@@ -168,7 +237,7 @@ class RacingEnv:
             self.image = self.renderer.render(s.pos, s.quat, self.gates, self.next_gate)
 
     def reset(self, training: bool = True) -> torch.Tensor:
-        self.random_start = self.cfg.random_start_gate if training else 0.0
+        self.random_start = self.cfg.random_start_gate + self.cfg.random_start_pose if training else 0.0
         self._reset_slots(torch.arange(self.num, device=self.device), training_start=training)
         self._obs = self._observe()
         self._render()
@@ -197,15 +266,15 @@ class RacingEnv:
         b = self.cfg.reward.lowpass_gain(self.dt)
         self.action_filtered = self.action_filtered + b * (action - self.action_filtered)
         rc = self.cfg.reward
+        # the inputs both reward kinds share (keyword-only: eleven tensors are easy to swap)
+        common = dict(dist_before=self.dist, dist_after=dist_after, passed=ev.passed, error=ev.error,
+                      crashed=crashed, omega=s.omega, max_rates=self.sim.params.max_rates,
+                      action=action, action_filtered=self.action_filtered)
         if rc.kind == "vision":
             rho = view_quality(s.quat, self.gates.yaws[rows, self.next_gate], self.cfg.image.camera.tilt_deg)
-            terms = vision_reward_terms(rc, self.dist, dist_after, rho, ev.passed, ev.error, crashed,
-                                        s.omega, self.sim.params.max_rates, action, self.action_filtered)
+            terms = vision_reward_terms(rc, rho=rho, **common)
         else:
-            terms = reward_terms(
-                rc, self.dist, dist_after, ev.passed, ev.error, self.gates.half_size, crashed,
-                s.omega, self.sim.params.max_rates, action, self.action_filtered,
-            )
+            terms = reward_terms(rc, half_size=self.gates.half_size, **common)
         reward = sum(terms.values())
         self.action = action
         self.steps += 1

@@ -82,6 +82,7 @@ def penalty_terms(
 
 def reward_terms(
     cfg: RewardConfig,
+    *,
     dist_before: torch.Tensor,
     dist_after: torch.Tensor,
     passed: torch.Tensor,

@@ -42,6 +42,7 @@ def view_quality(quat: torch.Tensor, gate_yaw: torch.Tensor, tilt_deg: float) ->
 
 def vision_reward_terms(
     cfg: RewardConfig,
+    *,
     dist_before: torch.Tensor,
     dist_after: torch.Tensor,
     rho: torch.Tensor,

@@ -45,6 +45,8 @@ class Trainer:
         self.best_metric = -math.inf
         self.best_val = -math.inf
         self.validator = None
+        self.memory = None  # a recurrent actor's (state, episode-start mask) between rollouts
+        self._env_restored = False
         if cfg.validation.every:
             from agileflight.eval.validation import Validator
 
@@ -69,7 +71,8 @@ class Trainer:
         return {"ppo": self.ppo.state_dict(), "config": to_dict(self.cfg), "env_steps": self.env_steps,
                 "iteration": self.iteration, "wall_s": self.wall_before + (time.time() - self._t0),
                 "tasks": self.tasks.state_dict(), "torch_rng": torch.get_rng_state(),
-                "env_rng": self.env.gen.get_state(), "best_val": self.best_val, "kind": "agileflight-train"}
+                "env": self.env.state_dict(), "memory": self.memory, "best_val": self.best_val,
+                "kind": "agileflight-train"}
 
     def _restore(self, ckpt: dict) -> None:
         self.ppo.load_state_dict(ckpt["ppo"])
@@ -77,21 +80,27 @@ class Trainer:
         self.iteration = int(ckpt["iteration"])
         self.wall_before = float(ckpt.get("wall_s", 0.0))
         self.best_val = float(ckpt.get("best_val", -math.inf))
+        self.best_metric = float(self.store.index.get("best_metric") or -math.inf)
         self.tasks.load_state_dict(ckpt["tasks"])
         torch.set_rng_state(ckpt["torch_rng"])
-        self.env.gen.set_state(ckpt["env_rng"])
         tracks = self.tasks.current_tracks()
         self.env.set_tracks(list(tracks), list(tracks.values()))
+        if "env" in ckpt:  # every episode continues where it stood (older checkpoints: restarted)
+            self.env.load_state_dict(ckpt["env"])
+            self.memory = ckpt.get("memory")
+            self._env_restored = True
+        else:
+            self.env.gen.set_state(ckpt["env_rng"])
 
     # ------------------------------------------------------------------ loop
     def train(self) -> dict:
         cfg = self.cfg
         self._t0 = time.time()
-        obs = self.env.reset()
+        obs = self.env.observation() if self._env_restored else self.env.reset()
         stats = EpisodeStats()
-        # a recurrent actor starts from zeros: every slot was just reset (also on --resume)
-        memory = ((self.ppo.initial_state(cfg.num_envs), torch.ones(cfg.num_envs, dtype=torch.bool))
-                  if self.ppo.recurrent else None)
+        if self.ppo.recurrent and not self._env_restored:  # every slot was just reset: zero state
+            self.memory = (self.ppo.initial_state(cfg.num_envs), torch.ones(cfg.num_envs, dtype=torch.bool))
+        self._env_restored = False
         on_step = getattr(self.tasks, "record", None)
         last_log, steps_at_log, t_log = time.time(), self.env_steps, time.time()
         t_collect = t_update = 0.0
@@ -100,15 +109,15 @@ class Trainer:
         try:
             while self.env_steps < cfg.total_env_steps:
                 t0 = time.perf_counter()
-                rollout, obs, memory = collect(self.env, self.ppo, obs, cfg.rollout_steps, stats, memory, on_step)
+                rollout, obs, self.memory = collect(self.env, self.ppo, obs, cfg.rollout_steps, stats, self.memory, on_step)
                 self.env_steps += rollout.num_steps
                 # Algorithm 1: per-slot switching on the cumulative rollout reward
                 switched = self.tasks.step(self.iteration, rollout.rewards.sum(0).numpy())
                 if switched:
                     self.env.set_tracks(list(switched), list(switched.values()))
                     obs = self.env.observation()
-                    if memory is not None:
-                        memory[1][list(switched)] = True  # a new track is a new episode
+                    if self.memory is not None:
+                        self.memory[1][list(switched)] = True  # a new track is a new episode
                 t1 = time.perf_counter()
                 self.ppo.set_progress(self.env_steps / cfg.total_env_steps)
                 upd = self.ppo.update(rollout)
