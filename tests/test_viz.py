@@ -106,3 +106,30 @@ def test_a_crash_ends_the_flight_where_it_happened():
     assert f.crash in ("gate", "ground", "bounds") and f.steps < 200
     # the last recorded position is the drone's before the crash, not the start the env reset it to
     assert np.linalg.norm(f.pos[-1] - f.track.start_position) > 1.0
+
+
+def test_plot_adds_validation_panels_and_the_source_of_an_init_from_run(tmp_path, monkeypatch):
+    from agileflight.viz import curves
+
+    rows = [{"iteration": 0, "env_steps": 0, "init_from": "src.pt", "init_from_env_steps": 5_000_000}]
+    rows += [{"env_steps": 1000 * i, "ep_return": float(i), "ep_gates": 1.0, "success_rate": 0.5,
+              "lap_time_best": 3.0, "action_std": 0.1, "switches": i} for i in range(1, 4)]
+    rows += [{"env_steps": 2000, "val_in_s_pw": 0.2, "val_oof_s_pw": 0.1, "val_in_success": 0.9, "val_oof_success": 0.5}]
+    drawn = []
+    import matplotlib.axes
+
+    orig = matplotlib.axes.Axes.plot
+
+    def spy(self, x, y, *a, **k):
+        drawn.append((self.get_title(), list(x), list(y), k.get("label")))
+        return orig(self, x, y, *a, **k)
+
+    monkeypatch.setattr(matplotlib.axes.Axes, "plot", spy)
+    out = curves.plot_training(rows, tmp_path / "t.png")
+    assert out.is_file()
+    # three training points at 5.001..5.003 M (the source's env-steps added), the init record not drawn
+    assert drawn[0][1] == [5.001, 5.002, 5.003] and drawn[0][2] == [1.0, 2.0, 3.0]
+    labels = [d[3] for d in drawn if d[3]]
+    assert labels == ["in-family", "out-of-family", "in-family", "out-of-family"]
+    val = [d for d in drawn if d[3]]
+    assert val[0][1] == [5.002] and val[0][2] == [0.2] and val[1][2] == [0.1] and val[3][2] == [0.5]

@@ -44,19 +44,38 @@ def _value(row: dict, key: str) -> float:
     return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else float("nan")  # null, NaN: a gap
 
 
+VALIDATION = [("s_pw", "validation S_pw"), ("success", "validation success rate")]
+
+
 def plot_training(rows: list[dict], out: str | Path, title: str = "") -> Path:
-    """Six panels over env-steps: return, gates, success, best lap, action std, task switches."""
+    """Six panels over env-steps: return, gates, success, best lap, action std, task switches;
+    with validation records a third row of validation S_pw and success, in-family and
+    out-of-family. A run started with --init-from is drawn over the source's env-steps too."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    x = [r["env_steps"] / 1e6 for r in rows]
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6), dpi=110)
+    offset = next((r.get("init_from_env_steps", 0) for r in rows if "init_from" in r), 0)
+    train = [r for r in rows if "ep_return" in r]
+    val = [r for r in rows if "val_in_s_pw" in r]
+    x = [(r["env_steps"] + offset) / 1e6 for r in train]
+    xlabel = "env-steps [M]" + (f" (this run from {offset / 1e6:.1f}M, --init-from)" if offset else "")
+    fig, axes = plt.subplots(3 if val else 2, 3, figsize=(12, 9 if val else 6), dpi=110)
     for ax, (key, name) in zip(axes.flat, PANELS):
-        ax.plot(x, [_value(r, key) for r in rows], lw=1)
+        ax.plot(x, [_value(r, key) for r in train], lw=1)
         ax.set_title(name, fontsize=9)
-        ax.set_xlabel("env-steps [M]", fontsize=8)
+    if val:
+        xv = [(r["env_steps"] + offset) / 1e6 for r in val]
+        for ax, (key, name) in zip(axes[2], VALIDATION):
+            for family, label in (("in", "in-family"), ("oof", "out-of-family")):
+                if f"val_{family}_{key}" in val[0]:
+                    ax.plot(xv, [_value(r, f"val_{family}_{key}") for r in val], marker=".", lw=1, label=label)
+            ax.set_title(name, fontsize=9)
+            ax.legend(fontsize=7)
+        axes[2][2].axis("off")
+    for ax in axes.flat:
+        ax.set_xlabel(xlabel, fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
     if title:
