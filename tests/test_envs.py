@@ -7,19 +7,19 @@ import torch
 
 from agileflight.envs.observation import gate_corners
 from agileflight.envs.racing import EnvConfig, RacingEnv
-from agileflight.envs.reward import RewardConfig, reward_terms
+from agileflight.envs.reward import RewardConfig, StepOutcome, reward_terms
 from agileflight.tracks.track import Track
 
 
 def test_each_reward_term_by_hand():
     cfg = RewardConfig()
     a = torch.tensor([[0.2, 0.1, -0.1, 0.05]])
-    t = reward_terms(
-        cfg, dist_before=torch.tensor([5.0]), dist_after=torch.tensor([4.7]), passed=torch.tensor([True]),
-        error=torch.tensor([0.3]), half_size=torch.tensor([0.75]), crashed=torch.tensor([True]),
+    t = reward_terms(cfg, StepOutcome(
+        dist_before=torch.tensor([5.0]), dist_after=torch.tensor([4.7]), passed=torch.tensor([True]),
+        error=torch.tensor([0.3]), crashed=torch.tensor([True]),
         omega=torch.tensor([[5.0, -2.0, 3.0]]), max_rates=torch.tensor([10.0, 10.0, 4.0]),
         action=a, action_filtered=torch.zeros(1, 4),
-    )
+    ), half_size=torch.tensor([0.75]))
     assert t["progress"].item() == pytest.approx(0.3, abs=1e-6)
     assert t["gate_pass"].item() == pytest.approx(1.0 * (1 - 0.3 / 0.75))
     assert t["crash"].item() == -4.0
@@ -31,10 +31,11 @@ def test_each_reward_term_by_hand():
 
 def test_no_pass_pays_nothing_and_lowpass_gain():
     cfg = RewardConfig()
-    t = reward_terms(cfg, dist_before=torch.tensor([1.0]), dist_after=torch.tensor([1.0]),
-                     passed=torch.tensor([False]), error=torch.tensor([0.0]), half_size=torch.tensor([0.75]),
-                     crashed=torch.tensor([False]), omega=torch.zeros(1, 3), max_rates=torch.ones(3),
-                     action=torch.zeros(1, 4), action_filtered=torch.zeros(1, 4))
+    t = reward_terms(cfg, StepOutcome(dist_before=torch.tensor([1.0]), dist_after=torch.tensor([1.0]),
+                                      passed=torch.tensor([False]), error=torch.tensor([0.0]),
+                                      crashed=torch.tensor([False]), omega=torch.zeros(1, 3), max_rates=torch.ones(3),
+                                      action=torch.zeros(1, 4), action_filtered=torch.zeros(1, 4)),
+                     half_size=torch.tensor([0.75]))
     assert all(v.item() == 0 for v in t.values())
     assert cfg.lowpass_gain(0.02) == pytest.approx(1 - math.exp(-2 * math.pi * 6 * 0.02))
 
@@ -153,9 +154,3 @@ def test_bad_action_shape():
     env.reset()
     with pytest.raises(ValueError, match="action"):
         env.step(torch.zeros(2, 4))
-
-
-def test_reward_terms_take_their_tensors_by_name_only():
-    one = torch.tensor([1.0])
-    with pytest.raises(TypeError):
-        reward_terms(RewardConfig(), one, one)  # eleven same-shaped tensors: positions would swap silently

@@ -6,7 +6,7 @@ import torch
 
 from agileflight.config import ConfigError, from_dict
 from agileflight.envs.racing import EnvConfig, RacingEnv
-from agileflight.envs.reward import SB_WEIGHTS, RewardConfig
+from agileflight.envs.reward import SB_WEIGHTS, RewardConfig, StepOutcome
 from agileflight.envs.vision_reward import view_quality, vision_reward_terms
 from agileflight.tracks.track import Track
 
@@ -49,13 +49,13 @@ def test_view_quality_by_hand():
     assert view_quality(quat[:1], gate_yaw[:1], tilt_deg=0.0).item() == pytest.approx(1.0, abs=1e-6)
 
 
-def terms(**kw):
-    base = dict(dist_before=torch.tensor([5.0]), dist_after=torch.tensor([4.5]), rho=torch.tensor([0.5]),
+def terms(rho=0.5, **kw):
+    base = dict(dist_before=torch.tensor([5.0]), dist_after=torch.tensor([4.5]),
                 passed=torch.tensor([False]), error=torch.tensor([0.0]), crashed=torch.tensor([False]),
                 omega=torch.zeros(1, 3), max_rates=torch.tensor([4.0, 4.0, 2.0]),
                 action=torch.zeros(1, 4), action_filtered=torch.zeros(1, 4))
     base.update(kw)
-    return vision_reward_terms(RewardConfig(kind="vision"), **base)
+    return vision_reward_terms(RewardConfig(kind="vision"), StepOutcome(**base), torch.as_tensor(rho).reshape(1))
 
 
 def test_vb_progress_pays_approach_times_rho_and_charges_retreat_in_full():

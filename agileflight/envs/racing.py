@@ -22,7 +22,7 @@ import torch
 
 from agileflight.config import require
 from agileflight.envs.observation import OBS_DIM, gate_corners, state_observation
-from agileflight.envs.reward import TERMS, RewardConfig, reward_terms
+from agileflight.envs.reward import TERMS, RewardConfig, StepOutcome, reward_terms
 from agileflight.envs.vision_reward import view_quality, vision_reward_terms
 from agileflight.render.gates import GateImageConfig, GateRenderer
 from agileflight.sim.simulator import SimConfig, Simulator
@@ -266,15 +266,14 @@ class RacingEnv:
         b = self.cfg.reward.lowpass_gain(self.dt)
         self.action_filtered = self.action_filtered + b * (action - self.action_filtered)
         rc = self.cfg.reward
-        # the inputs both reward kinds share (keyword-only: eleven tensors are easy to swap)
-        common = dict(dist_before=self.dist, dist_after=dist_after, passed=ev.passed, error=ev.error,
-                      crashed=crashed, omega=s.omega, max_rates=self.sim.params.max_rates,
-                      action=action, action_filtered=self.action_filtered)
+        outcome = StepOutcome(dist_before=self.dist, dist_after=dist_after, passed=ev.passed, error=ev.error,
+                              crashed=crashed, omega=s.omega, max_rates=self.sim.params.max_rates,
+                              action=action, action_filtered=self.action_filtered)
         if rc.kind == "vision":
             rho = view_quality(s.quat, self.gates.yaws[rows, self.next_gate], self.cfg.image.camera.tilt_deg)
-            terms = vision_reward_terms(rc, rho=rho, **common)
+            terms = vision_reward_terms(rc, outcome, rho)
         else:
-            terms = reward_terms(rc, half_size=self.gates.half_size, **common)
+            terms = reward_terms(rc, outcome, self.gates.half_size)
         reward = sum(terms.values())
         self.action = action
         self.steps += 1

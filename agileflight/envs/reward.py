@@ -59,47 +59,40 @@ class RewardConfig:
 TERMS = ("progress", "gate_pass", "crash", "body_rate", "command")
 
 
-def penalty_terms(
-    cfg: RewardConfig,
-    crashed: torch.Tensor,
-    omega: torch.Tensor,
-    max_rates: torch.Tensor,
-    action: torch.Tensor,
-    action_filtered: torch.Tensor,
-) -> dict[str, torch.Tensor]:
+@dataclass
+class StepOutcome:
+    """What one control step did, per drone, as the reward terms read it (one set of named
+    tensors instead of eleven positional ones that are easy to swap)."""
+
+    dist_before: torch.Tensor  # [N] distance to the centre of the gate that was next before the step
+    dist_after: torch.Tensor  # [N] the same distance after the step
+    passed: torch.Tensor  # [N] bool: that gate was passed in this step
+    error: torch.Tensor  # [N] traversal error [m] where passed
+    crashed: torch.Tensor  # [N] bool
+    omega: torch.Tensor  # [N, 3] body rates after the step
+    max_rates: torch.Tensor  # [3] the drone's body-rate limits
+    action: torch.Tensor  # [N, 4] in [-1, 1]
+    action_filtered: torch.Tensor  # [N, 4] its low-pass filtered value
+
+
+def penalty_terms(cfg: RewardConfig, step: StepOutcome) -> dict[str, torch.Tensor]:
     """The crash, body-rate and command terms [N] (one formula in both columns).
 
     action, action_filtered: in [-1, 1]^4, so the maximum action magnitude is 1.
     """
-    da = action - action_filtered
+    da = step.action - step.action_filtered
     cmd = cfg.linear * da.abs() + da * da
     return {
-        "crash": cfg.crash * crashed.to(omega.dtype),
-        "body_rate": cfg.body_rate * ((omega[:, :2] / max_rates[:2]) ** 2).sum(-1),
+        "crash": cfg.crash * step.crashed.to(step.omega.dtype),
+        "body_rate": cfg.body_rate * ((step.omega[:, :2] / step.max_rates[:2]) ** 2).sum(-1),
         "command": cfg.diff_thrust * cmd[:, 0] + cfg.diff_xy * cmd[:, 1:3].sum(-1) + cfg.diff_z * cmd[:, 3],
     }
 
 
-def reward_terms(
-    cfg: RewardConfig,
-    *,
-    dist_before: torch.Tensor,
-    dist_after: torch.Tensor,
-    passed: torch.Tensor,
-    error: torch.Tensor,
-    half_size: torch.Tensor,
-    crashed: torch.Tensor,
-    omega: torch.Tensor,
-    max_rates: torch.Tensor,
-    action: torch.Tensor,
-    action_filtered: torch.Tensor,
-) -> dict[str, torch.Tensor]:
-    """Each SB reward term per drone [N]; their sum is the reward.
-
-    dist_before/after: distance to the centre of the gate that was next before the step.
-    """
+def reward_terms(cfg: RewardConfig, step: StepOutcome, half_size: torch.Tensor) -> dict[str, torch.Tensor]:
+    """Each SB reward term per drone [N]; their sum is the reward. half_size: [N] of the gate."""
     return {
-        "progress": cfg.progress * (dist_before - dist_after),
-        "gate_pass": torch.where(passed, cfg.gate_pass * (1.0 - error / half_size), torch.zeros_like(error)),
-        **penalty_terms(cfg, crashed, omega, max_rates, action, action_filtered),
+        "progress": cfg.progress * (step.dist_before - step.dist_after),
+        "gate_pass": torch.where(step.passed, cfg.gate_pass * (1.0 - step.error / half_size), torch.zeros_like(step.error)),
+        **penalty_terms(cfg, step),
     }

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import torch
 
-from agileflight.envs.reward import RewardConfig, penalty_terms
+from agileflight.envs.reward import RewardConfig, StepOutcome, penalty_terms
 from agileflight.render.camera import quat_to_rotation
 
 
@@ -40,28 +40,14 @@ def view_quality(quat: torch.Tensor, gate_yaw: torch.Tensor, tilt_deg: float) ->
     return (axis[:, :2] * normal).sum(-1).clamp(0.0, 1.0)
 
 
-def vision_reward_terms(
-    cfg: RewardConfig,
-    *,
-    dist_before: torch.Tensor,
-    dist_after: torch.Tensor,
-    rho: torch.Tensor,
-    passed: torch.Tensor,
-    error: torch.Tensor,
-    crashed: torch.Tensor,
-    omega: torch.Tensor,
-    max_rates: torch.Tensor,
-    action: torch.Tensor,
-    action_filtered: torch.Tensor,
-) -> dict[str, torch.Tensor]:
+def vision_reward_terms(cfg: RewardConfig, step: StepOutcome, rho: torch.Tensor) -> dict[str, torch.Tensor]:
     """Each VB reward term per drone [N] (the same names as the SB terms); their sum is the reward.
 
-    dist_before/after: distance to the centre of the gate that was next before the step;
-    rho: view_quality of that gate after the step; error: traversal error [m] where passed.
+    rho: [N] view_quality of the gate that was next before the step, seen after it.
     """
-    approach = dist_before - dist_after
+    approach = step.dist_before - step.dist_after
     return {
         "progress": cfg.progress * (approach.clamp(min=0.0) * rho + approach.clamp(max=0.0)),
-        "gate_pass": torch.where(passed, cfg.gate_pass + cfg.error * error, torch.zeros_like(error)),
-        **penalty_terms(cfg, crashed, omega, max_rates, action, action_filtered),
+        "gate_pass": torch.where(step.passed, cfg.gate_pass + cfg.error * step.error, torch.zeros_like(step.error)),
+        **penalty_terms(cfg, step),
     }

@@ -114,7 +114,3 @@ def resample_closed(points: np.ndarray, count: int) -> np.ndarray:
     s = np.concatenate([[0.0], np.cumsum(seg)])
     target = np.linspace(0.0, s[-1], count, endpoint=False)
     return np.stack([np.interp(target, s, loop[:, k]) for k in range(3)], axis=1)
-
-
-def closed_length(points: np.ndarray) -> float:
-    return float(np.linalg.norm(np.diff(np.vstack([points, points[:1]]), axis=0), axis=1).sum())
