@@ -23,8 +23,8 @@ def _cfg(**extra) -> TrainConfig:
 def test_training_validates_every_k_iterations_and_keeps_the_best(tmp_path):
     cfg = _cfg(validation={"every": 2, "runs": 1, "steps": 30}, snapshot_every=160)
     trainer = Trainer(cfg, runs_dir=tmp_path, quiet=True)
-    trainer.validator.in_family = trainer.validator.in_family[:2]  # small and quick
-    trainer.validator.out_of_family = trainer.validator.out_of_family[:2]
+    trainer.validation.validator.in_family = trainer.validation.validator.in_family[:2]  # small and quick
+    trainer.validation.validator.out_of_family = trainer.validation.validator.out_of_family[:2]
     trainer.train()
     rows = [json.loads(l) for l in (tmp_path / "v" / "metrics.jsonl").read_text().splitlines()]
     val = [r for r in rows if "val_score" in r]

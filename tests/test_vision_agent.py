@@ -11,11 +11,12 @@ from agileflight.envs.observation import PROPRIO_DIM
 from agileflight.envs.racing import EnvConfig, RacingEnv
 from agileflight.eval.evaluate import evaluate, load_policy, make_ppo
 from agileflight.render.gates import GateRenderer
+from agileflight.rl.checkpoint import load_checkpoint
 from agileflight.rl.networks import NetworkConfig
 from agileflight.rl.ppo import PPOConfig
 from agileflight.rl.vision import VisionActor
 from agileflight.tracks.library import resolve_tracks
-from agileflight.training.config import DAggerConfig, DistillConfig, TasksConfig, TrainConfig
+from agileflight.training.config import DAggerConfig, DistillConfig, TasksConfig, TrainConfig, ValidationConfig
 from agileflight.training.dagger import Replay, Samples, fly_mixture, imitation_loss, regress
 from agileflight.training.distill import Distiller
 from agileflight.training.rollout import EpisodeStats, collect
@@ -169,3 +170,25 @@ def test_distilled_and_ppo_vision_checkpoints_fly_in_eval(tmp_path):
                "--steps", "20", "--json", str(out), "-q"])
     assert rc == 0
     assert json.loads(out.read_text())["runs"] == 2
+
+
+def test_distillation_validates_the_student_and_keeps_its_best(tmp_path):
+    torch.manual_seed(0)
+    teacher_path = tmp_path / "teacher.pt"
+    teacher = teacher_ppo()
+    torch.save({"ppo": teacher.state_dict(), "config": {"env": to_dict(EnvConfig()), "ppo": to_dict(teacher.cfg)}},
+               teacher_path)
+    cfg = DistillConfig(run="student", teacher=str(teacher_path), threads=1, num_envs=4, rollout_steps=10,
+                        total_env_steps=80, ppo=VISION_PPO, env=EnvConfig(observation="vision"),
+                        dagger=DAggerConfig(gradient_steps=2, minibatch=16, replay_iterations=2),
+                        tasks=TasksConfig(tracks=["splits"]), log_every_s=0.0,
+                        validation=ValidationConfig(every=1, tracks=["oval"], runs=1, steps=20))
+    d = Distiller(cfg, runs_dir=tmp_path, quiet=True)
+    d.train()
+    rows = [json.loads(s) for s in (tmp_path / "student" / "metrics.jsonl").read_text().splitlines()]
+    val = [r for r in rows if "val_score" in r]
+    assert [r["iteration"] for r in val] == [1, 2]
+    assert all("val_track_oval_success" in r for r in val)
+    best = load_checkpoint(tmp_path / "student" / "checkpoints" / "best_val.pt")
+    assert best["kind"] == "agileflight-distill"
+    assert best["iteration"] == next(r["iteration"] for r in val if r["val_score"] == max(v["val_score"] for v in val))

@@ -165,6 +165,7 @@ class DistillConfig:
     ppo: PPOConfig = field(default_factory=lambda: PPOConfig(network=NetworkConfig(actor="cnn")))
     dagger: DAggerConfig = field(default_factory=DAggerConfig)
     tasks: TasksConfig = field(default_factory=lambda: TasksConfig(tracks=["splits"]))
+    validation: ValidationConfig = field(default_factory=ValidationConfig)  # the student flies it; best_val.pt
 
     def __post_init__(self) -> None:
         require(self.num_envs > 0, "num_envs", "must be positive")

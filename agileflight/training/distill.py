@@ -23,6 +23,7 @@ from agileflight.training.dagger import Replay, Samples, fly_mixture, imitation_
 from agileflight.training.rollout import EpisodeStats
 from agileflight.training.rundir import start_run
 from agileflight.training.tasks import make_taskset
+from agileflight.training.validate import ValidationSchedule
 
 _LOSS_SAMPLES = 4096  # the newest iteration's samples whose imitation loss is logged (a fixed subset: cheap)
 
@@ -52,6 +53,7 @@ class Distiller:
         self.gen = torch.Generator().manual_seed(cfg.seed + 2)
         self.env_steps = 0
         self.iteration = 0
+        self.validation = ValidationSchedule(cfg.validation, self.store, quiet)
 
     def checkpoint_payload(self) -> dict:
         return {"ppo": self.student.state_dict(), "config": to_dict(self.cfg), "env_steps": self.env_steps,
@@ -107,6 +109,9 @@ class Distiller:
                         self._print(record)
                     stats.clear()
                     last_log, steps_at_log = now, self.env_steps
+                if self.validation.due(self.iteration):
+                    self.validation.run(self.student, cfg.env, self.iteration, self.env_steps, metrics,
+                                        self.checkpoint_payload)
                 if self.iteration % cfg.checkpoint_every == 0:
                     self.save()
         finally:

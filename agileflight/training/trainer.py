@@ -18,6 +18,7 @@ from agileflight.training.config import TrainConfig
 from agileflight.training.rollout import EpisodeStats, collect
 from agileflight.training.rundir import start_run
 from agileflight.training.tasks import make_taskset
+from agileflight.training.validate import ValidationSchedule
 
 
 def eta(seconds: float) -> str:
@@ -43,20 +44,9 @@ class Trainer:
         self.iteration = 0
         self.wall_before = 0.0
         self.best_metric = -math.inf
-        self.best_val = -math.inf
-        self.validator = None
+        self.validation = ValidationSchedule(cfg.validation, self.store, quiet)
         self.memory = None  # a recurrent actor's (state, episode-start mask) between rollouts
         self._env_restored = False
-        if cfg.validation.every:
-            from agileflight.eval.validation import Validator
-
-            v = cfg.validation
-            if v.tracks:
-                from agileflight.tracks.library import resolve_tracks
-
-                self.validator = Validator.on_tracks(resolve_tracks(v.tracks), v.seed, v.runs, v.steps)
-            else:
-                self.validator = Validator(v.seed, v.runs, v.steps)
         if ckpt is not None:
             self._restore(ckpt)
         elif cfg.init_from:
@@ -71,7 +61,7 @@ class Trainer:
         return {"ppo": self.ppo.state_dict(), "config": to_dict(self.cfg), "env_steps": self.env_steps,
                 "iteration": self.iteration, "wall_s": self.wall_before + (time.time() - self._t0),
                 "tasks": self.tasks.state_dict(), "torch_rng": torch.get_rng_state(),
-                "env": self.env.state_dict(), "memory": self.memory, "best_val": self.best_val,
+                "env": self.env.state_dict(), "memory": self.memory, "best_val": self.validation.best,
                 "kind": "agileflight-train"}
 
     def _restore(self, ckpt: dict) -> None:
@@ -79,7 +69,7 @@ class Trainer:
         self.env_steps = int(ckpt["env_steps"])
         self.iteration = int(ckpt["iteration"])
         self.wall_before = float(ckpt.get("wall_s", 0.0))
-        self.best_val = float(ckpt.get("best_val", -math.inf))
+        self.validation.best = float(ckpt.get("best_val", -math.inf))
         self.best_metric = float(self.store.index.get("best_metric") or -math.inf)
         self.tasks.load_state_dict(ckpt["tasks"])
         torch.set_rng_state(ckpt["torch_rng"])
@@ -149,8 +139,9 @@ class Trainer:
                     if ep["episodes"] and metric > self.best_metric:
                         self.best_metric = metric
                         self._best_pending = True
-                if self.validator is not None and self.iteration % cfg.validation.every == 0:
-                    self._validate(metrics)
+                if self.validation.due(self.iteration):
+                    self.validation.run(self.ppo, cfg.env, self.iteration, self.env_steps, metrics,
+                                        self.checkpoint_payload)
                 if cfg.snapshot_every and self.env_steps // cfg.snapshot_every > (self.env_steps - rollout.num_steps) // cfg.snapshot_every:
                     self.store.save_named(f"step_{self.env_steps // cfg.snapshot_every * cfg.snapshot_every // 1_000_000:04d}M",
                                           self.checkpoint_payload())
@@ -161,21 +152,6 @@ class Trainer:
             self.save()
             self.tasks.close()
         return summary
-
-    def _validate(self, metrics: MetricsLog) -> None:
-        """Fly the validation set; a new best score writes best_val.pt."""
-        t0 = time.perf_counter()
-        val = self.validator(self.ppo, self.cfg.env, self.env_steps)
-        record = {"iteration": self.iteration, "env_steps": self.env_steps, "time": time.time(), **val,
-                  "val_seconds": round(time.perf_counter() - t0, 2)}
-        metrics.write(record)
-        if val["val_score"] > self.best_val:
-            self.best_val = val["val_score"]
-            self.store.save_named("best_val", self.checkpoint_payload())
-        if not self.quiet:
-            print(f"validation at {self.env_steps / 1e6:.2f}M steps: S_pw in-family {val['val_in_s_pw']:.4f} "
-                  f"(success {val['val_in_success']:.2f}), out-of-family {val['val_oof_s_pw']:.4f} "
-                  f"(success {val['val_oof_success']:.2f}); best {self.best_val:.4f}", flush=True)
 
     def save(self) -> Path:
         best = getattr(self, "_best_pending", False)

@@ -62,3 +62,8 @@ tasks:
     min_length: 5          # iterations on a track before it may switch
     random:
       p: 0.05
+validation:                # the student on the validation set (never a test track); best_val.pt
+  every: 20                # iterations (~2.6e5 env-steps)
+  runs: 2
+  steps: 1000
+  seed: 0
