@@ -29,6 +29,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from services.processes import service_env, start_module, stop_processes
+
 DEFAULT_CONFIG = "configs/experiments/generalist_state.yaml"
 DEFAULT_OVERRIDES = ["num_envs=256"]
 
@@ -59,13 +61,9 @@ def add_arguments(p) -> None:
 _OMP_POLICY = [""]  # set by run() from --omp-wait-policy
 
 
-def _env() -> dict:
-    root = str(Path(__file__).resolve().parents[1])
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
-    if _OMP_POLICY[0]:
-        env["OMP_WAIT_POLICY"] = _OMP_POLICY[0]
-    return env
+def _env(threads: int | None = None) -> dict:
+    """A measured process's environment (the checkout importable, --omp-wait-policy applied)."""
+    return service_env(threads, importable=True, **({"OMP_WAIT_POLICY": _OMP_POLICY[0]} if _OMP_POLICY[0] else {}))
 
 
 def _free_port() -> int:
@@ -91,19 +89,6 @@ def _rate(lines: list[dict], warmup: int, time_key: str) -> float:
     return (b["env_steps"] - a["env_steps"]) / max(b[time_key] - a[time_key], 1e-9)
 
 
-def _stop(procs: list[subprocess.Popen], timeout: float = 20.0) -> None:
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-    end = time.monotonic() + timeout
-    for p in procs:
-        try:
-            p.wait(timeout=max(0.1, end - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait(timeout=10)
-
-
 def measure_inprocess(config: str, overrides: list[str], iterations: int, warmup: int, base: Path, timeout: float) -> dict:
     from agileflight.training.config import load_train_config
 
@@ -112,14 +97,12 @@ def measure_inprocess(config: str, overrides: list[str], iterations: int, warmup
     runs = base / "runs"
     over = [*overrides, "run=bench_inprocess", f"total_env_steps={n * cfg.num_envs * cfg.rollout_steps}",
             "log_every_s=0", "checkpoint_every=1000000"]
-    log = open(base / "inprocess.log", "w")
-    p = subprocess.Popen([sys.executable, "-m", "agileflight.cli", "train", config, *over, "--runs-dir", str(runs)],
-                         stdout=log, stderr=subprocess.STDOUT, env=_env())
+    p = start_module("agileflight.cli", ["train", config, *over, "--runs-dir", str(runs)], log=base / "inprocess.log",
+                     append=False, env=_env())
     try:
         p.wait(timeout=timeout)
     finally:
-        _stop([p])
-        log.close()
+        stop_processes([p], grace_s=20.0)
     lines = _metrics(runs / "bench_inprocess" / "metrics.jsonl")
     if p.returncode != 0 or len(lines) < n:
         raise RuntimeError(f"in-process trainer failed (rc {p.returncode}); see {base / 'inprocess.log'}")
@@ -150,13 +133,8 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
     logs.mkdir(parents=True, exist_ok=True)
     procs = []
 
-    def start(name, *argv, threads=None):
-        env = _env()
-        if threads:
-            env.update(OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads))
-        out = open(logs / f"{name}.log", "w")
-        procs.append(subprocess.Popen([sys.executable, "-m", *argv], stdout=out, stderr=subprocess.STDOUT, env=env))
-        out.close()
+    def start(name, module, *argv, threads=None):
+        procs.append(start_module(module, argv, log=logs / f"{name}.log", append=False, env=_env(threads)))
 
     common = ["--config", config, *over, "--router", endpoint, "--runs-dir", str(runs)]
     n = warmup + iterations
@@ -185,25 +163,26 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
             time.sleep(0.5)
         status = _status(endpoint, run) or {}
     finally:
-        _stop(procs)
-    L = status.get("learner") or {}
+        stop_processes(procs, grace_s=20.0)
+    learner = status.get("learner") or {}
     timed = lines[1:]
     wall = lines[-1]["time"] - lines[0]["time"]
-    busy = L.get("time_s") or {}
-    uptime = L.get("uptime_s") or 1.0
-    collect = [w["timing"].get("collect_s") for w in status.get("workers", []) if w.get("timing")]
-    wait = [w["timing"].get("wait_s") for w in status.get("workers", []) if w.get("timing")]
+    busy = learner.get("time_s") or {}
+    uptime = learner.get("uptime_s") or 1.0
+    timings = [worker["timing"] for worker in status.get("workers", []) if worker.get("timing")]
+    collect = [timing.get("collect_s") for timing in timings]
+    wait = [timing.get("wait_s") for timing in timings]
     return {
         "env_steps_per_s": (lines[-1]["env_steps"] - lines[0]["env_steps"]) / max(wall, 1e-9),
         "workers_per_update": statistics.mean(x["workers"] for x in timed),
         "update_s": statistics.median(x["update_s"] for x in timed),
         "update_frac": sum(x["update_s"] for x in timed) / max(wall, 1e-9),
         "decode_frac": busy.get("decode", 0.0) / uptime, "publish_frac": busy.get("publish", 0.0) / uptime,
-        "rollout_bytes": L.get("rollout_bytes"),
-        "latency_ms_median": (L.get("latency_ms") or {}).get("median"),
-        "latency_ms_p90": (L.get("latency_ms") or {}).get("p90"),
-        "lag_histogram": L.get("lag_histogram"),
-        "dropped": L.get("dropped"),
+        "rollout_bytes": learner.get("rollout_bytes"),
+        "latency_ms_median": (learner.get("latency_ms") or {}).get("median"),
+        "latency_ms_p90": (learner.get("latency_ms") or {}).get("p90"),
+        "lag_histogram": learner.get("lag_histogram"),
+        "dropped": learner.get("dropped"),
         "worker_collect_s": statistics.median(collect) if collect else None,
         "worker_wait_s": statistics.median(wait) if wait else None,
         "envs_per_worker": envs,
@@ -215,7 +194,7 @@ def codec_figures(config: str, overrides: list[str], workers: int) -> dict:
     """Encode/decode time and sizes of one worker's rollout and of a weights message, here."""
     import torch
 
-    from agileflight.cluster import wire as M
+    from agileflight.cluster import wire
     from agileflight.envs.racing import RacingEnv
     from agileflight.rl.ppo import PPO, Rollout
     from agileflight.training.config import load_train_config
@@ -228,15 +207,15 @@ def codec_figures(config: str, overrides: list[str], workers: int) -> dict:
                 torch.zeros(0, D), 1)
     t0 = time.perf_counter()
     for _ in range(5):
-        data = M.encode_rollout(r, "w", 0, "e", list(range(N)), [0] * N)
+        data = wire.encode_rollout(r, "w", 0, "e", list(range(N)), [0] * N)
     t1 = time.perf_counter()
     for _ in range(5):
-        M.decode_rollout(data, M.Limits(steps=T))
+        wire.decode_rollout(data, wire.Limits(steps=T))
     t2 = time.perf_counter()
     ppo = PPO(D, 4, cfg.ppo)
-    w = M.encode_weights(ppo.policy_state(), "e")
+    weights = wire.encode_weights(ppo.policy_state(), "e")
     return {"rollout_bytes": len(data), "encode_ms": (t1 - t0) / 5 * 1e3, "decode_ms": (t2 - t1) / 5 * 1e3,
-            "weights_bytes": len(w)}
+            "weights_bytes": len(weights)}
 
 
 def run(args) -> list[dict]:
@@ -266,21 +245,20 @@ def run(args) -> list[dict]:
         bar.start()
         for rep in range(args.repeats):
             for threads in ([] if args.no_inprocess else args.inprocess_threads):
-                d = base / f"inprocess_{rep}_t{threads}"
-                d.mkdir(parents=True, exist_ok=True)
+                folder = base / f"inprocess_{rep}_t{threads}"
+                folder.mkdir(parents=True, exist_ok=True)
                 over = overrides + ([f"threads={threads}"] if threads else [])
-                r = measure_inprocess(args.config, over, args.iterations, args.warmup, d, args.timeout)
+                r = measure_inprocess(args.config, over, args.iterations, args.warmup, folder, args.timeout)
                 results.setdefault(("in-process", 0, None, threads), []).append(r)
                 say(f"  repeat {rep}: in-process, {r['threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
                 bar.advance(task)
             for lag in args.lags:
                 for lt in args.learner_threads:
-                    for w in args.workers:
-                        d = base / f"cluster_{rep}"
-                        r = measure_cluster(args.config, overrides, w, lag, args.iterations, args.warmup, d,
-                                            args.timeout, lt, args.worker_nice)
-                        results.setdefault(("cluster", w, lag, lt), []).append(r)
-                        say(f"  repeat {rep}: cluster {w} worker{'s' if w > 1 else ' '} lag {lag}, learner "
+                    for workers in args.workers:
+                        r = measure_cluster(args.config, overrides, workers, lag, args.iterations, args.warmup,
+                                            base / f"cluster_{rep}", args.timeout, lt, args.worker_nice)
+                        results.setdefault(("cluster", workers, lag, lt), []).append(r)
+                        say(f"  repeat {rep}: cluster {workers} worker{'s' if workers > 1 else ' '} lag {lag}, learner "
                             f"{r['learner_threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
                         bar.advance(task)
     finally:
@@ -289,9 +267,9 @@ def run(args) -> list[dict]:
             tmp.cleanup()
     rows = []
     base_rate = None
-    for (mode, w, lag, threads), rs in results.items():
+    for (mode, workers, lag, threads), rs in results.items():
         rate = statistics.median(r["env_steps_per_s"] for r in rs)
-        row = {"mode": mode, "workers": w, "max_policy_lag": lag,
+        row = {"mode": mode, "workers": workers, "max_policy_lag": lag,
                "num_envs": cfg.num_envs, "rollout_steps": cfg.rollout_steps, "env_steps_per_s": rate,
                "repeats": [r["env_steps_per_s"] for r in rs]}
         if mode == "in-process":

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import zenoh
 
+from agileflight.cluster.config import DEFAULT_ROUTER
+
 log = logging.getLogger("agileflight")
 
 
@@ -33,7 +35,7 @@ class Keys:
         self.run = run
         self.root = f"agileflight/{run}"
         self.weights = f"{self.root}/weights"
-        self.taken = f"{self.root}/taken"
+        self.taken = f"{self.root}/taken"  # taken/1: the rollouts an update takes
         self.rollouts_all = f"{self.root}/rollouts/*"
         self.returns_all = f"{self.root}/returns/*"
         self.tasks_all = f"{self.root}/tasks/**"
@@ -69,9 +71,6 @@ class Keys:
         """The run name of a key `agileflight/<run>/...`."""
         parts = str(key).split("/")
         return parts[1] if len(parts) > 1 else ""
-
-
-DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 
 
 def local_router(runs_dir: str | Path = "runs") -> tuple[str, str | None]:
@@ -222,13 +221,13 @@ BLOCK = zenoh.CongestionControl.BLOCK
 def fetch_config(session: zenoh.Session, run: str, log: logging.Logger):
     """The run's resolved TrainConfig, asked of its learner once; None when no learner answers
     with a valid one (a bad reply is logged and skipped)."""
-    from agileflight.cluster import wire as M
+    from agileflight.cluster import wire
 
     for _, data, ok in query(session, Keys(run).learner_config, timeout=2.0):
         if ok:
             try:
-                return M.decode_config(data)[1]
-            except M.MessageError as e:
+                return wire.decode_config(data)[1]
+            except wire.MessageError as e:
                 log.warning("bad config reply: %s", e)
     return None
 

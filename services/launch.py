@@ -16,10 +16,12 @@ from __future__ import annotations
 import argparse
 import os
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
+
+from agileflight.cluster.config import DEFAULT_ROUTER
+from services.processes import service_env, start_module
 
 DEFAULT_CONFIG = "configs/experiments/generalist_state.yaml"
 CURRENT = ".current"  # runs/.current: the run `up` started last (default of down/status)
@@ -27,24 +29,13 @@ EXTRA = "workers"  # runs/workers/: workers started by `launch workers` for a ru
 WORKER_NICE = 5  # workers yield to the learner (and task manager) they share a machine with
 
 
-def _env(threads: int | None = None) -> dict:
-    env = dict(os.environ)
-    env["PYTHONUNBUFFERED"] = "1"
-    if threads:
-        for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-            env[var] = str(threads)
-    return env
-
-
 def _start(name: str, module: str, argv: list[str], run_dir: Path, threads: int | None = None) -> int:
+    """`python -m module argv` in the background, in a session of its own (it outlives `up`):
+    its log in logs/<name>.log, what it prints in logs/<name>.out, its pid in pids/<name>.pid."""
     logs, pids = run_dir / "logs", run_dir / "pids"
-    logs.mkdir(parents=True, exist_ok=True)
     pids.mkdir(parents=True, exist_ok=True)
-    out = open(logs / f"{name}.out", "ab")
-    cmd = [sys.executable, "-m", module, *argv, "--log-file", str(logs / f"{name}.log")]
-    p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
-                         start_new_session=True, env=_env(threads), close_fds=True)
-    out.close()
+    p = start_module(module, [*argv, "--log-file", str(logs / f"{name}.log")], log=logs / f"{name}.out",
+                     env=service_env(threads), detach=True)
     (pids / f"{name}.pid").write_text(f"{p.pid}\n")
     return p.pid
 
@@ -234,24 +225,25 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m services.launch", description=__doc__.splitlines()[0])
     p.add_argument("--runs-dir", default="runs")
     sub = p.add_subparsers(dest="cmd", required=True)
-    u = sub.add_parser("up", help="start router, learner, task manager and workers in the background")
-    u.add_argument("--config", default=DEFAULT_CONFIG, help=f"experiment YAML (default: {DEFAULT_CONFIG})")
-    u.add_argument("--workers", type=int, default=0, help="workers to start (default: cluster.workers, else one per core)")
-    u.add_argument("--run", help="run name (default: the config's)")
-    u.add_argument("--router", help="router endpoint (default: the config's cluster.router)")
-    u.add_argument("overrides", nargs="*", help="key=value overrides of the config")
-    u.set_defaults(func=up)
-    w = sub.add_parser("workers", help="start more workers that join a running run")
-    w.add_argument("--count", "-n", type=int, default=1)
-    w.add_argument("--router", default=None, help="router endpoint (default: that of the run `up` started here, "
-                   "else tcp/127.0.0.1:7447)")
-    w.add_argument("--run", help="run to join (default: the only one on the router)")
-    w.add_argument("--envs", type=int, default=0, help="slots per worker (default: the run's)")
-    w.set_defaults(func=workers)
-    d = sub.add_parser("down", help="stop a run's processes (SIGTERM, then SIGKILL)")
-    d.add_argument("--run", help="run to stop (default: the one `up` started last)")
-    d.add_argument("--timeout", type=float, default=30.0, help="seconds to wait after SIGTERM (default: 30)")
-    d.set_defaults(func=down)
+    start = sub.add_parser("up", help="start router, learner, task manager and workers in the background")
+    start.add_argument("--config", default=DEFAULT_CONFIG, help=f"experiment YAML (default: {DEFAULT_CONFIG})")
+    start.add_argument("--workers", type=int, default=0,
+                       help="workers to start (default: cluster.workers, else one per core)")
+    start.add_argument("--run", help="run name (default: the config's)")
+    start.add_argument("--router", help="router endpoint (default: the config's cluster.router)")
+    start.add_argument("overrides", nargs="*", help="key=value overrides of the config")
+    start.set_defaults(func=up)
+    more = sub.add_parser("workers", help="start more workers that join a running run")
+    more.add_argument("--count", "-n", type=int, default=1)
+    more.add_argument("--router", default=None, help="router endpoint (default: that of the run `up` started here, "
+                      f"else {DEFAULT_ROUTER})")
+    more.add_argument("--run", help="run to join (default: the only one on the router)")
+    more.add_argument("--envs", type=int, default=0, help="slots per worker (default: the run's)")
+    more.set_defaults(func=workers)
+    stop = sub.add_parser("down", help="stop a run's processes (SIGTERM, then SIGKILL)")
+    stop.add_argument("--run", help="run to stop (default: the one `up` started last)")
+    stop.add_argument("--timeout", type=float, default=30.0, help="seconds to wait after SIGTERM (default: 30)")
+    stop.set_defaults(func=down)
     args = p.parse_args(argv)
     return args.func(args)
 

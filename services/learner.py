@@ -7,8 +7,9 @@ Keys (run R): subscribes `agileflight/R/rollouts/*` and the workers' liveliness
 it as a queryable, for workers that join late) and, with max_policy_lag > 0,
 `agileflight/R/taken` as an update starts; answers `agileflight/R/learner/status`,
 `.../learner/config` and `.../learner/checkpoint?which=latest|best|<version>`. The batching,
-the policy-lag filter and the update are `agileflight.cluster.learner.LearnerCore`'s; this module
-only wires them to the network. Restarted on the same run directory it resumes from the
+the policy-lag filter, the update and the order of a step (`LearnerCore.step`: what the
+update takes, the update, the weights, the checkpoint) are `agileflight.cluster.learner.LearnerCore`'s;
+`LearnerLoop` only wires them to the network. Restarted on the same run directory it resumes from the
 latest checkpoint. SIGTERM/SIGINT: a final checkpoint, then the session is closed.
 """
 from __future__ import annotations
@@ -52,13 +53,11 @@ def run(args) -> int:
     log = setup_logging("learner", args.log_level, args.log_file)
     import torch
 
-    from agileflight.cluster import wire as M
     from agileflight.cluster.learner import LearnerCore
-    from agileflight.config import to_dict
 
     cfg = load_config(args)
-    cc = cfg.cluster
-    torch.set_num_threads(cc.learner_threads or cfg.threads or os.cpu_count() or 1)
+    cluster_cfg = cfg.cluster
+    torch.set_num_threads(cluster_cfg.learner_threads or cfg.threads or os.cpu_count() or 1)
     run_dir = Path(args.runs_dir) / cfg.run
     if args.fresh and (run_dir / "checkpoints" / "latest.pt").exists():
         log.error("%s already holds a run: drop --fresh to resume it, or choose another run name", run_dir)
@@ -69,148 +68,187 @@ def run(args) -> int:
         log.info("resumed from %s: version %d, %d env-steps", core.resumed_from, core.version, core.env_steps)
     if core.store.latest_version() is None:
         core.save()  # version 0: there is always a checkpoint to pull and to resume from
-    keys = Keys(cfg.run)
-    limits = M.Limits(max_bytes=cc.max_message_bytes, steps=cfg.rollout_steps)
-    drops = M.DropCounter("rollout", interval=cc.warn_every_s, logger=log)
-    ident = default_id("learner")
-
-    router = args.router or cc.router
+    router = args.router or cluster_cfg.router
     try:
-        session = open_session("client", router, cc.lease_ms, args.zenoh_config if args.zenoh_config is not None
-                               else cc.zenoh_config, stop=stop)
+        session = open_session("client", router, cluster_cfg.lease_ms, args.zenoh_config if args.zenoh_config is not None
+                               else cluster_cfg.zenoh_config, stop=stop)
     except ConnectionError as e:
         log.error("%s", e)
         return 1
-    d = Declared(session)
-    wake = threading.Event()
-    rollouts = Inbox(0, wake, max_bytes=int(cc.rollout_queue_mb * 1024 * 1024))
-    liveness = Inbox(0, wake)
-    served: dict[str, object] = {}  # bytes the query callbacks answer with (replaced, never mutated)
-    served["config"] = M.encode_config(cfg.run, to_dict(cfg), core.epoch)
+    return LearnerLoop(log, stop, cfg, core, router, session, Declared(session)).serve()
 
-    def publish_weights() -> None:
-        data = M.encode_weights(core.policy_state(), core.epoch, done=core.finished)
-        served["weights"] = data
-        pub.put(data)
 
-    def refresh_status() -> None:
-        st = core.status()
-        st["invalid"] = dict(drops.counts)
-        st["dropped"] = {**st["dropped"], "queue_overflow": rollouts.overflow}
-        st["id"] = ident
-        served["status"] = M.encode_status("learner_status/1", st)
-        served["index"] = {"latest": core.store.latest_version(), "versions": list(core.store.index["versions"]),
-                           "best": core.store.index.get("best"), "best_metric": core.store.index.get("best_metric")}
+class LearnerLoop:
+    """The learner on its session: rollouts and liveliness in (Zenoh callbacks only queue
+    them), weights, taken/1 and the answers to queries out. The order of an update (what it
+    takes, the update, the weights, the checkpoint) is `LearnerCore.step`'s."""
 
-    def on_weights_query(q: zenoh.Query) -> None:
-        data = served.get("weights")
+    def __init__(self, log, stop: Stop, cfg, core, router: str, session, declared: Declared) -> None:
+        from agileflight.cluster import wire
+        from agileflight.config import to_dict
+
+        self.wire = wire
+        self.log = log
+        self.stop = stop
+        self.cfg = cfg
+        self.cluster_cfg = cfg.cluster
+        self.core = core
+        self.router = router
+        self.session = session
+        self.declared = declared
+        self.keys = Keys(cfg.run)
+        self.limits = wire.Limits(max_bytes=self.cluster_cfg.max_message_bytes, steps=cfg.rollout_steps)
+        self.drops = wire.DropCounter("rollout", interval=self.cluster_cfg.warn_every_s, logger=log)
+        self.ident = default_id("learner")
+        self.wake = threading.Event()  # set by every inbox put
+        self.rollout_inbox = Inbox(0, self.wake, max_bytes=int(self.cluster_cfg.rollout_queue_mb * 1024 * 1024))
+        self.liveliness_inbox = Inbox(0, self.wake)
+        # what the query callbacks answer with (replaced, never mutated)
+        self.config_bytes = wire.encode_config(cfg.run, to_dict(cfg), core.learner_life)
+        self.weights_bytes: bytes | None = None
+        self.status_bytes = b""
+        self.checkpoint_index: dict = {}
+        self.weights_publisher = None
+        self.taken_publisher = None
+
+    # ------------------------------------------------------------------ the process
+    def serve(self) -> int:
+        core = self.core
+        self.refresh_status()
+        self.declare()
+        self.publish_weights()
+        self.log.info("learner %s of run %s: version %d, %d env-steps, max_policy_lag %d, router %s",
+                      self.ident, self.cfg.run, core.version, core.env_steps, self.cluster_cfg.max_policy_lag, self.router)
+        last_status = time.monotonic()
+        last_log = time.monotonic()
+        rc = 0
+        try:
+            while not self.stop.is_set():
+                self.wake.wait(0.1)
+                self.wake.clear()
+                self.handle_liveliness()
+                self.offer_rollouts()
+                result = core.step(self.announce_taken, self.publish_weights)
+                if result.record is not None:
+                    self.refresh_status()
+                    if time.monotonic() - last_log >= self.cfg.log_every_s:
+                        last_log = time.monotonic()
+                        self.log_update(result.record)
+                if result.finished_now:
+                    self.log.info("training finished at %d env-steps (version %d); serving checkpoints until stopped",
+                                  core.env_steps, core.version)
+                if time.monotonic() - last_status >= self.cluster_cfg.status_every_s:
+                    last_status = time.monotonic()
+                    self.refresh_status()
+        except Exception:
+            self.log.exception("learner failed")
+            rc = 1
+        finally:
+            try:
+                path = core.save()
+                self.log.info("final checkpoint %s (version %d, %d env-steps)", path, core.version, core.env_steps)
+            finally:
+                core.metrics.close()
+                self.declared.close()
+        return rc
+
+    def declare(self) -> None:
+        keys, session, add = self.keys, self.session, self.declared.add
+        add(session.declare_subscriber(
+            keys.rollouts_all, lambda s: self.rollout_inbox.put((str(s.key_expr), s.payload.to_bytes(), time.time()))))
+        add(session.liveliness().declare_subscriber(
+            keys.alive_workers,
+            lambda s: self.liveliness_inbox.put((Keys.last(s.key_expr), s.kind == zenoh.SampleKind.PUT)),
+            history=True))
+        self.weights_publisher = add(session.declare_publisher(keys.weights, congestion_control=BLOCK))
+        self.taken_publisher = add(session.declare_publisher(keys.taken))
+        add(session.declare_queryable(keys.weights, self.on_weights_query))
+        add(session.declare_queryable(keys.learner_all, self.on_learner_query))
+        add(session.liveliness().declare_token(keys.alive("learner", self.ident)))
+
+    def log_update(self, record: dict) -> None:
+        self.log.info("version %d | %.2fM env-steps | %.0f steps/s | %d rollouts from %d workers | lag %.1f | "
+                      "ret %.2f | success %.2f | std %.3f", record["version"], record["env_steps"] / 1e6,
+                      self.core.env_steps_per_s(), record["rollouts"], record["workers"], record["lag_mean"],
+                      record.get("ep_return", float("nan")), record.get("success_rate", float("nan")),
+                      record.get("action_std", float("nan")))
+
+    # ------------------------------------------------------------------ what arrives (main thread)
+    def handle_liveliness(self) -> None:
+        for worker, up in self.liveliness_inbox.drain():
+            (self.core.worker_joined if up else self.core.worker_left)(worker)
+            if not up:
+                self.log.info("worker %s left", worker)
+
+    def offer_rollouts(self) -> None:
+        wire, core = self.wire, self.core
+        for key, data, _received in self.rollout_inbox.drain():
+            t0 = time.perf_counter()
+            try:
+                msg = wire.decode_rollout(data, self.limits)
+                if msg.worker != Keys.last(key):
+                    raise wire.MessageError("field", f"worker {msg.worker!r} published on {key}")
+                core.offer(msg)
+            except wire.MessageError as e:
+                self.drops.drop(e, source=Keys.last(key))
+            core.time["decode"] += time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ what goes out
+    def publish_weights(self) -> None:
+        data = self.wire.encode_weights(self.core.policy_state(), self.core.learner_life, done=self.core.finished)
+        self.weights_bytes = data
+        self.weights_publisher.put(data)
+
+    def announce_taken(self, version: int, seqs: dict[str, int]) -> None:
+        """taken/1 as the update of `version` starts: each worker's last rollout it takes."""
+        self.taken_publisher.put(self.wire.encode_taken(self.core.learner_life, version, seqs))
+
+    def refresh_status(self) -> None:
+        core = self.core
+        status = core.status()
+        status["invalid"] = dict(self.drops.counts)
+        status["dropped"] = {**status["dropped"], "queue_overflow": self.rollout_inbox.overflow}
+        status["id"] = self.ident
+        self.status_bytes = self.wire.encode_status("learner_status/1", status)
+        self.checkpoint_index = {"latest": core.store.latest_version(), "versions": list(core.store.index["versions"]),
+                                 "best": core.store.index.get("best"), "best_metric": core.store.index.get("best_metric")}
+
+    # ------------------------------------------------------------------ queries (Zenoh's threads)
+    def on_weights_query(self, q: zenoh.Query) -> None:
+        data = self.weights_bytes
         if data is not None:
-            q.reply(keys.weights, data)
+            q.reply(self.keys.weights, data)
 
-    def on_learner_query(q: zenoh.Query) -> None:
+    def on_learner_query(self, q: zenoh.Query) -> None:
+        keys, wire = self.keys, self.wire
         try:
             key = str(q.key_expr)
-            ke = zenoh.KeyExpr(key)
+            key_expr = zenoh.KeyExpr(key)
             answered = False
-            if ke.intersects(keys.learner_status):
-                q.reply(keys.learner_status, served["status"])
+            if key_expr.intersects(keys.learner_status):
+                q.reply(keys.learner_status, self.status_bytes)
                 answered = True
-            if ke.intersects(keys.learner_config):
-                q.reply(keys.learner_config, served["config"])
+            if key_expr.intersects(keys.learner_config):
+                q.reply(keys.learner_config, self.config_bytes)
                 answered = True
             if key == keys.learner_checkpoint:
                 which = q.parameters.get("which") or "latest"
-                q.reply(keys.learner_checkpoint, _checkpoint_reply(core, served["index"], which))
+                q.reply(keys.learner_checkpoint, _checkpoint_reply(self.core, self.checkpoint_index, which))
                 answered = True
             if not answered:
-                q.reply_err(M.encode_error(f"unknown learner query {key!r} (status, config, checkpoint)"))
+                q.reply_err(wire.encode_error(f"unknown learner query {key!r} (status, config, checkpoint)"))
         except LookupError as e:
-            q.reply_err(M.encode_error(str(e)))
+            q.reply_err(wire.encode_error(str(e)))
         except Exception as e:  # noqa: BLE001 - a query never takes the service down
-            log.warning("query %s failed: %s", q.key_expr, e)
+            self.log.warning("query %s failed: %s", q.key_expr, e)
             try:
-                q.reply_err(M.encode_error(f"learner error: {e}"))
+                q.reply_err(wire.encode_error(f"learner error: {e}"))
             except Exception:  # noqa: BLE001
                 pass
 
-    refresh_status()
-    d.add(session.declare_subscriber(
-        keys.rollouts_all, lambda s: rollouts.put((str(s.key_expr), s.payload.to_bytes(), time.time()))))
-    d.add(session.liveliness().declare_subscriber(
-        keys.alive_workers, lambda s: liveness.put((Keys.last(s.key_expr), s.kind == zenoh.SampleKind.PUT)),
-        history=True))
-    pub = d.add(session.declare_publisher(keys.weights, congestion_control=BLOCK))
-    pub_taken = d.add(session.declare_publisher(keys.taken))
-    d.add(session.declare_queryable(keys.weights, on_weights_query))
-    d.add(session.declare_queryable(keys.learner_all, on_learner_query))
-    d.add(session.liveliness().declare_token(keys.alive("learner", ident)))
-    publish_weights()
-    log.info("learner %s of run %s: version %d, %d env-steps, max_policy_lag %d, router %s",
-             ident, cfg.run, core.version, core.env_steps, cc.max_policy_lag, router)
-
-    last_status = time.monotonic()
-    last_log = time.monotonic()
-    announced_done = core.finished
-    rc = 0
-    try:
-        while not stop.is_set():
-            wake.wait(0.1)
-            wake.clear()
-            for worker, up in liveness.drain():
-                (core.worker_joined if up else core.worker_left)(worker)
-                if not up:
-                    log.info("worker %s left", worker)
-            for key, data, _t in rollouts.drain():
-                t0 = time.perf_counter()
-                try:
-                    msg = M.decode_rollout(data, limits)
-                    if msg.worker != Keys.last(key):
-                        raise M.MessageError("field", f"worker {msg.worker!r} published on {key}")
-                    core.offer(msg)
-                except M.MessageError as e:
-                    drops.drop(e, source=Keys.last(key))
-                core.time["decode"] += time.perf_counter() - t0
-            if core.ready():
-                if cc.max_policy_lag > 0:
-                    pub_taken.put(M.encode_taken(core.epoch, core.version + 1, core.taken()))
-                rec = core.update()
-                t0 = time.perf_counter()
-                publish_weights()
-                core.time["publish"] += time.perf_counter() - t0
-                if core.should_checkpoint():
-                    core.save()
-                refresh_status()
-                if time.monotonic() - last_log >= cfg.log_every_s:
-                    last_log = time.monotonic()
-                    log.info("version %d | %.2fM env-steps | %.0f steps/s | %d rollouts from %d workers | lag %.1f | "
-                             "ret %.2f | success %.2f | std %.3f", rec["version"], rec["env_steps"] / 1e6,
-                             core.env_steps_per_s(), rec["rollouts"], rec["workers"], rec["lag_mean"],
-                             rec.get("ep_return", float("nan")), rec.get("success_rate", float("nan")),
-                             rec.get("action_std", float("nan")))
-            if core.finished and not announced_done:
-                announced_done = True
-                core.save()
-                publish_weights()
-                log.info("training finished at %d env-steps (version %d); serving checkpoints until stopped",
-                         core.env_steps, core.version)
-            if time.monotonic() - last_status >= cc.status_every_s:
-                last_status = time.monotonic()
-                refresh_status()
-    except Exception:
-        log.exception("learner failed")
-        rc = 1
-    finally:
-        try:
-            path = core.save()
-            log.info("final checkpoint %s (version %d, %d env-steps)", path, core.version, core.env_steps)
-        finally:
-            core.metrics.close()
-            d.close()
-    return rc
-
 
 def _checkpoint_reply(core, index: dict, which: str) -> bytes:
-    from agileflight.cluster import wire as M
+    from agileflight.cluster import wire
 
     asked = which
     if which == "latest":
@@ -234,7 +272,7 @@ def _checkpoint_reply(core, index: dict, which: str) -> bytes:
     if version is None:
         raise LookupError("no checkpoint yet")
     path = core.checkpoint_path(which if which in ("latest", "best") else version)
-    return M.encode_checkpoint(version, asked, metric, Path(path).read_bytes())
+    return wire.encode_checkpoint(version, asked, metric, Path(path).read_bytes())
 
 
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:

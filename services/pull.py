@@ -26,7 +26,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from agileflight.cluster import wire as M
+    from agileflight.cluster import wire
 
     which = "best" if args.best else (str(args.version) if args.version is not None else "latest")
     opened = open_run(args)
@@ -42,11 +42,11 @@ def run(args) -> int:
         return EXIT_NO_CLUSTER
     _, data, ok = replies[0]
     if not ok:
-        print(f"error: the learner cannot give {which}: {M.decode_error(data)}", file=sys.stderr)
+        print(f"error: the learner cannot give {which}: {wire.decode_error(data)}", file=sys.stderr)
         return 1
     try:
-        version, _, metric, blob = M.decode_checkpoint(data, M.Limits(max_bytes=4 << 30))
-    except M.MessageError as e:
+        version, _, metric, blob = wire.decode_checkpoint(data, wire.Limits(max_bytes=4 << 30))
+    except wire.MessageError as e:
         print(f"error: bad checkpoint reply: {e}", file=sys.stderr)
         return 1
     out = Path(args.out)

@@ -10,9 +10,10 @@ from __future__ import annotations
 import argparse
 import sys
 
+from agileflight.cluster.config import DEFAULT_ROUTER
 from services.common import Stop, open_session, setup_logging
 
-DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
+DEFAULT_LISTEN = DEFAULT_ROUTER
 DESCRIPTION = "A Zenoh session in router mode (multicast scouting off) that every service connects to."
 
 

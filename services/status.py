@@ -12,7 +12,8 @@ import sys
 import time
 from pathlib import Path
 
-from services.common import DEFAULT_ROUTER, Keys, local_router, open_session, query
+from agileflight.cluster.config import DEFAULT_ROUTER
+from services.common import Keys, local_router, open_session, query
 
 EXIT_NO_CLUSTER = 1
 DESCRIPTION = "Learner, task manager and workers of a running cluster. Exit 1 when none answers."
@@ -79,7 +80,7 @@ def open_run(args, hint: str = ""):
 
 
 def snapshot(session, run: str, router: str, timeout: float = 3.0) -> dict:
-    from agileflight.cluster import wire as M
+    from agileflight.cluster import wire
 
     keys = Keys(run)
     out = {"run": run, "router": router, "time": time.time(), "learner": None, "task_manager": None, "workers": []}
@@ -88,8 +89,8 @@ def snapshot(session, run: str, router: str, timeout: float = 3.0) -> dict:
         for _, data, ok in query(session, key, timeout=timeout):
             if ok:
                 try:
-                    out[name] = M.decode_status(data, schema)
-                except M.MessageError as e:
+                    out[name] = wire.decode_status(data, schema)
+                except wire.MessageError as e:
                     out[f"{name}_error"] = str(e)
     alive: dict[str, list[str]] = {}
     for r in session.liveliness().get(keys.alive_all, timeout=timeout):
@@ -101,10 +102,10 @@ def snapshot(session, run: str, router: str, timeout: float = 3.0) -> dict:
     tm_workers = (out["task_manager"] or {}).get("workers", {})
     l_workers = (out["learner"] or {}).get("workers", {})
     ids = sorted(set(alive.get("worker", [])) | set(tm_workers))
-    for w in ids:
-        t, l = tm_workers.get(w, {}), l_workers.get(w, {})
+    for worker in ids:
+        t, l = tm_workers.get(worker, {}), l_workers.get(worker, {})
         out["workers"].append({
-            "id": w, "alive": w in alive.get("worker", []), "slots": t.get("slots", []),
+            "id": worker, "alive": worker in alive.get("worker", []), "slots": t.get("slots", []),
             "rollouts": l.get("rollouts", 0), "accepted": l.get("accepted", 0),
             "last_rollout_s": l.get("last_seen_s"), "timing": l.get("timing", {}),
             "episodes": t.get("episodes", {}), "dropped": (t.get("stats") or {}).get("dropped", 0),
@@ -164,21 +165,24 @@ def render(s: dict):
         t.add_row("[bold]switches", str(T["switches"]), "[bold]tasks seen", str(T.get("tasks_seen")))
         t.add_row("[bold]p_switch", f"mean {_f(ps.get('mean'))}, max {_f(ps.get('max'))}",
                   "[bold]stale / invalid", f"{T.get('stale_returns', 0)} / {sum((T.get('invalid') or {}).values())}")
-        slots = sorted(T.get("slots", []), key=lambda d: -(d.get("p_switch") or 0.0))[:12]
-        st = Table("slot", "worker", "track", "iter on it", "p_switch", "trend", "last return", box=None, pad_edge=False)
-        for d in slots:
-            st.add_row(str(d["slot"]), (d.get("worker") or "-")[-24:], str(d.get("track"))[:28], str(d.get("length")),
-                       _f(d.get("p_switch")), _f(d.get("trend")), _f(d.get("last_return")))
-        parts.append(Panel(Group(t, st), title=f"task manager (top {len(slots)} slots by p_switch)", border_style="magenta"))
+        slots = sorted(T.get("slots", []), key=lambda slot: -(slot.get("p_switch") or 0.0))[:12]
+        slot_table = Table("slot", "worker", "track", "iter on it", "p_switch", "trend", "last return", box=None,
+                           pad_edge=False)
+        for slot in slots:
+            slot_table.add_row(str(slot["slot"]), (slot.get("worker") or "-")[-24:], str(slot.get("track"))[:28],
+                               str(slot.get("length")), _f(slot.get("p_switch")), _f(slot.get("trend")),
+                               _f(slot.get("last_return")))
+        parts.append(Panel(Group(t, slot_table), title=f"task manager (top {len(slots)} slots by p_switch)", border_style="magenta"))
     else:
         parts.append(Panel("[red]no answer[/]", title="task manager"))
     wt = Table("worker", "alive", "slots", "rollouts", "accepted", "collect s", "wait s", "last rollout", box=None)
-    for w in s.get("workers", []):
-        tm = w.get("timing") or {}
-        wt.add_row(w["id"], "[green]yes[/]" if w["alive"] else "[red]no[/]", str(len(w["slots"])), str(w["rollouts"]),
-                   str(w["accepted"]), _f(tm.get("collect_s"), "{:.2f}"), _f(tm.get("wait_s"), "{:.2f}"),
-                   _f(w.get("last_rollout_s"), "{:.1f} s ago"))
-    parts.append(Panel(wt, title=f"workers ({sum(w['alive'] for w in s.get('workers', []))} alive)", border_style="green"))
+    for worker in s.get("workers", []):
+        tm = worker.get("timing") or {}
+        wt.add_row(worker["id"], "[green]yes[/]" if worker["alive"] else "[red]no[/]", str(len(worker["slots"])),
+                   str(worker["rollouts"]), str(worker["accepted"]), _f(tm.get("collect_s"), "{:.2f}"),
+                   _f(tm.get("wait_s"), "{:.2f}"), _f(worker.get("last_rollout_s"), "{:.1f} s ago"))
+    alive = sum(worker["alive"] for worker in s.get("workers", []))
+    parts.append(Panel(wt, title=f"workers ({alive} alive)", border_style="green"))
     return Panel(Group(*parts), title=f"agileflight run [bold]{s['run']}[/] at {s['router']}", border_style="white")
 
 

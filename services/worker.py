@@ -11,21 +11,23 @@ the per-slot returns on `agileflight/R/returns/<id>`, apply new weights
 With max_policy_lag L > 0 it collects again with the same version once the learner has
 taken its last rollout (`agileflight/R/taken`), at most L + 1 times. One torch thread; on
 a machine shared with the learner, `--nice` lets the learner have its core first.
-The loop body is `agileflight.cluster.actor.ActorCore`'s. `--count K` starts K fresh
-worker processes (a process that holds a Zenoh session is never forked) and waits for them.
+The loop is `WorkerLoop`; what it computes and when it may collect (or must wait for newer
+weights, or gives up waiting after cluster.weights_timeout_s) is
+`agileflight.cluster.actor.ActorCore`'s. `--count K` starts K fresh worker processes (a
+process that holds a Zenoh session is never forked) and waits for them.
 """
 from __future__ import annotations
 
 import argparse
 import os
 import signal
-import subprocess
 import sys
 import threading
 import time
 
-from services.common import (BLOCK, DEFAULT_ROUTER, Declared, Inbox, Keys, Stop, default_id, fetch_config, limit_threads,
-                             local_router, open_session, passive_openmp, query, setup_logging)
+from agileflight.cluster.config import DEFAULT_ROUTER
+from services.common import (BLOCK, Declared, Inbox, Keys, Stop, default_id, fetch_config, limit_threads, local_router,
+                             open_session, passive_openmp, query, setup_logging)
 
 DESCRIPTION = "Stateless simulation slots: weights from the learner, tracks from the task manager."
 
@@ -49,7 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 class _Gone(Exception):
-    pass
+    """Stopped (SIGTERM, Ctrl-C) while waiting: the worker exits with status 0."""
 
 
 def run(args) -> int:
@@ -58,191 +60,246 @@ def run(args) -> int:
     limit_threads(1)
     if args.nice:
         os.nice(args.nice)
-    from agileflight.cluster import wire as M
+    from agileflight.cluster import wire
 
     stop = Stop().install()
     if args.router is None:
         args.router = local_router()[0]
     ident = args.id or default_id("worker")
-    M.check_name(ident)
+    wire.check_name(ident)
     try:
         session = open_session("client", args.router, args.lease_ms, args.zenoh_config, stop=stop)
     except ConnectionError as e:
         log.error("%s", e)
         return 1 if not stop.is_set() else 0
-    d = Declared(session)
+    declared = Declared(session)
     try:
-        return _serve(args, log, M, stop, ident, session, d)
+        return WorkerLoop(args, log, stop, ident, session, declared).serve()
     except _Gone:
         return 0
     finally:
-        d.close()
+        declared.close()
 
 
-def _wait(stop: Stop, what: str, log, fn, every: float = 1.0):
-    """Call fn() until it returns something, logging once that we wait for `what`."""
-    warned = False
-    while True:
-        out = fn()
-        if out is not None:
-            return out
-        if not warned:
-            log.info("waiting for %s ...", what)
-            warned = True
-        if stop.wait(every):
-            raise _Gone
+class WorkerLoop:
+    """One worker process on its session: it finds the run, takes the config and the weights
+    from the learner and its slots from the task manager, then collects and publishes
+    rollouts until stopped or training is over. What it computes, and when it may collect, is
+    `ActorCore`'s; this class decodes what arrives, hands it to the core, and encodes and puts
+    what the core produced."""
 
+    def __init__(self, args, log, stop: Stop, ident: str, session, declared: Declared) -> None:
+        from agileflight.cluster import wire
 
-def _serve(args, log, M, stop, ident, session, d) -> int:
-    # which run
-    run_name = args.run
-    if not run_name:
-        def discover():
-            runs = sorted({Keys.run_of(k) for k, _, ok in query(session, "agileflight/*/learner/config", timeout=2.0) if ok})
-            if len(runs) > 1:
-                raise SystemExit(f"several runs on this router ({', '.join(runs)}): pass --run")
-            return runs[0] if runs else None
-        run_name = _wait(stop, f"a learner on {args.router}", log, discover)
-    keys = Keys(run_name)
-    d.add(session.liveliness().declare_token(keys.alive("worker", ident)))
+        self.wire = wire
+        self.args = args
+        self.log = log
+        self.stop = stop
+        self.ident = ident
+        self.session = session
+        self.declared = declared
+        self.run_name = ""
+        self.keys: Keys | None = None
+        # from the run's config (make_core)
+        self.core = None  # ActorCore
+        self.slots = 0
+        self.limits = None  # wire.Limits of what we accept
+        self.actor_shapes: dict = {}  # what incoming weights must match
+        self.drops = None  # wire.DropCounter of the messages we dropped
+        # declared on the session (declare)
+        self.rollout_publisher = None
+        self.returns_publisher = None
+        self.wake = threading.Event()  # set by every inbox put
+        self.weights_inbox = Inbox(8, self.wake)
+        self.assign_inbox = Inbox(0, self.wake)
+        self.taken_inbox = Inbox(8, self.wake)
+        self.timing = {"collect_s": 0.0, "wait_s": 0.0, "encode_s": 0.0, "publish_s": 0.0}
 
-    # the run's config, from the learner
-    cfg = _wait(stop, f"the learner of run {run_name}", log, lambda: fetch_config(session, run_name, log))
-    cfg.device = args.device
-    cc = cfg.cluster
-
-    from agileflight.cluster.actor import ActorCore, worker_seed
-
-    n = args.envs or cc.slots_per_worker(cfg.num_envs)
-    core = ActorCore(cfg, n, seed=worker_seed(cfg.seed, ident), device=cfg.device)
-    limits = M.Limits(max_bytes=cc.max_message_bytes, steps=cfg.rollout_steps, max_gates=cfg.env.max_gates)
-    template = core.actor_shapes()
-    drops = M.DropCounter("message", interval=cc.warn_every_s, logger=log)
-    wake = threading.Event()
-    weights_in = Inbox(8, wake)
-    assign_in = Inbox(0, wake)
-    taken_in = Inbox(8, wake)
-    d.add(session.declare_subscriber(keys.weights, lambda s: weights_in.put(s.payload.to_bytes())))
-    d.add(session.declare_subscriber(keys.taken, lambda s: taken_in.put(s.payload.to_bytes())))
-    d.add(session.declare_subscriber(keys.assign(ident), lambda s: assign_in.put(s.payload.to_bytes())))
-    pub_roll = d.add(session.declare_publisher(keys.rollouts(ident), congestion_control=BLOCK))
-    pub_ret = d.add(session.declare_publisher(keys.returns(ident), congestion_control=BLOCK))
-    state = {"done": False}
-
-    def take_weights(datas) -> bool:
-        """The newest acceptable weights of `datas`; True when loaded."""
-        best = None
-        for data in datas:
-            try:
-                w = M.decode_weights(data, template, limits)
-            except M.MessageError as e:
-                drops.drop(e, source="weights")
+    # ------------------------------------------------------------------ the process
+    def serve(self) -> int:
+        self.run_name = self.args.run or self.wait_for(f"a learner on {self.args.router}", self.discover_run)
+        self.keys = Keys(self.run_name)
+        self.declared.add(self.session.liveliness().declare_token(self.keys.alive("worker", self.ident)))
+        self.make_core(self.wait_for(f"the learner of run {self.run_name}",
+                                     lambda: fetch_config(self.session, self.run_name, self.log)))
+        self.declare()
+        self.wait_for("weights", self.get_weights)
+        if self.core.training_finished:
+            self.log.info("training of run %s is finished", self.run_name)
+            return 0
+        self.wait_for("the task manager", self.get_assignment)
+        self.log.info("worker %s: run %s, %d slots, version %d", self.ident, self.run_name, self.slots,
+                      self.core.version)
+        while not self.stop.is_set():
+            self.take_all()
+            if self.core.training_finished:
+                self.log.info("training of run %s is finished: worker exits", self.run_name)
+                break
+            if not self.wait_until_collectable():
                 continue
-            if best is None or (w.epoch != best.epoch) or w.version > best.version:
-                best = w
-        if best is None:
-            return False
-        if best.done:
-            state["done"] = True
-        if not core.wants(best.version, best.epoch):
-            if best.epoch == core.epoch and best.version < core.version:
-                drops.drop(M.MessageError("stale", f"weights version {best.version} < {core.version}"), "weights")
-            return False
-        if core.has_weights and best.epoch != core.epoch:
-            log.info("new learner (epoch %s): taking its version %d", best.epoch, best.version)
-        core.load_weights(best.state, best.epoch)
-        return True
-
-    def take_taken(datas) -> None:
-        for data in datas:
-            try:
-                epoch, _, taken = M.decode_taken(data, limits)
-            except M.MessageError as e:
-                drops.drop(e, source="taken")
-                continue
-            if ident in taken:
-                core.taken(epoch, taken[ident])
-
-    def take_assign(datas) -> None:
-        for data in datas:
-            try:
-                a = M.decode_assign(data, limits)
-                if a.worker != ident:
-                    raise M.MessageError("owner", f"assignment for {a.worker}")
-                if not a.full and core.env is None:
-                    raise M.MessageError("owner", "partial assignment before the first full one")
-                core.assign(a.slots, a.task_ids, a.tracks, a.full)
-                if a.full:
-                    log.info("assigned slots %s", _short(a.slots.tolist()))
-            except M.MessageError as e:
-                drops.drop(e, source="task manager")
-            except ValueError as e:  # tracks that do not fit this worker
-                drops.drop(M.MessageError("range", str(e)[:200]), source="task manager")
-
-    # weights (the learner answers the query; later ones come by put)
-    def get_weights():
-        datas = weights_in.drain() + [data for _, data, ok in query(session, keys.weights, timeout=2.0) if ok]
-        return True if take_weights(datas) or core.has_weights else None
-    _wait(stop, "weights", log, get_weights)
-    if state["done"]:
-        log.info("training of run %s is finished", run_name)
+            self.collect_and_publish()
         return 0
 
-    # slots and tracks
-    hello = M.encode_hello(ident, n)
+    def wait_for(self, what: str, fn, every: float = 1.0):
+        """fn()'s first value that is not None, called every `every` seconds; says once that
+        it waits for `what`. Raises _Gone when stopped meanwhile."""
+        warned = False
+        while True:
+            out = fn()
+            if out is not None:
+                return out
+            if not warned:
+                self.log.info("waiting for %s ...", what)
+                warned = True
+            if self.stop.wait(every):
+                raise _Gone
 
-    def get_assignment():
-        take_assign(assign_in.drain())
-        if core.env is not None:
+    # ------------------------------------------------------------------ joining
+    def discover_run(self) -> str | None:
+        """The only run whose learner answers on this router (None: none yet)."""
+        runs = sorted({Keys.run_of(key) for key, _, ok in query(self.session, "agileflight/*/learner/config", timeout=2.0)
+                       if ok})
+        if len(runs) > 1:
+            raise SystemExit(f"several runs on this router ({', '.join(runs)}): pass --run")
+        return runs[0] if runs else None
+
+    def make_core(self, cfg) -> None:
+        from agileflight.cluster.actor import ActorCore, worker_seed
+
+        cfg.device = self.args.device
+        cluster_cfg = cfg.cluster
+        self.slots = self.args.envs or cluster_cfg.slots_per_worker(cfg.num_envs)
+        self.core = ActorCore(cfg, self.slots, seed=worker_seed(cfg.seed, self.ident), device=cfg.device)
+        self.limits = self.wire.Limits(max_bytes=cluster_cfg.max_message_bytes, steps=cfg.rollout_steps,
+                                       max_gates=cfg.env.max_gates)
+        self.actor_shapes = self.core.actor_shapes()
+        self.drops = self.wire.DropCounter("message", interval=cluster_cfg.warn_every_s, logger=self.log)
+
+    def declare(self) -> None:
+        keys, session, add = self.keys, self.session, self.declared.add
+        add(session.declare_subscriber(keys.weights, lambda s: self.weights_inbox.put(s.payload.to_bytes())))
+        add(session.declare_subscriber(keys.taken, lambda s: self.taken_inbox.put(s.payload.to_bytes())))
+        add(session.declare_subscriber(keys.assign(self.ident), lambda s: self.assign_inbox.put(s.payload.to_bytes())))
+        self.rollout_publisher = add(session.declare_publisher(keys.rollouts(self.ident), congestion_control=BLOCK))
+        self.returns_publisher = add(session.declare_publisher(keys.returns(self.ident), congestion_control=BLOCK))
+
+    def get_weights(self) -> bool | None:
+        """The learner answers the weights query; later weights come by put."""
+        datas = self.weights_inbox.drain() + [data for _, data, ok in query(self.session, self.keys.weights, timeout=2.0)
+                                              if ok]
+        return True if self.take_weights(datas) or self.core.has_weights else None
+
+    def get_assignment(self) -> bool | None:
+        """Our slots and their tracks: pushed to us, or the answer to our hello."""
+        self.take_assignments(self.assign_inbox.drain())
+        if self.core.env is not None:
             return True
+        hello = self.wire.encode_hello(self.ident, self.slots)
         # generous: a task manager may build hundreds of new tracks for us first
-        take_assign([data for _, data, ok in query(session, keys.tasks_assign(ident), payload=hello, timeout=60.0) if ok])
-        return True if core.env is not None else None
-    _wait(stop, "the task manager", log, get_assignment)
-    log.info("worker %s: run %s, %d slots, version %d", ident, run_name, n, core.version)
+        self.take_assignments([data for _, data, ok in query(self.session, self.keys.tasks_assign(self.ident),
+                                                             payload=hello, timeout=60.0) if ok])
+        return True if self.core.env is not None else None
 
-    def take_all() -> None:
-        take_weights(weights_in.drain())
-        take_taken(taken_in.drain())
-        take_assign(assign_in.drain())
+    # ------------------------------------------------------------------ what arrives
+    def take_weights(self, datas) -> bool:
+        """Decode weights messages and give the valid ones to the core; True when it loaded one."""
+        wire = self.wire
+        offers = []
+        for data in datas:
+            try:
+                offers.append(wire.decode_weights(data, self.actor_shapes, self.limits))
+            except wire.MessageError as e:
+                self.drops.drop(e, source="weights")
+        choice = self.core.take_weights(offers)
+        if choice.stale:
+            self.drops.drop(wire.MessageError("stale", f"weights version {choice.chosen.version} < {self.core.version}"),
+                            "weights")
+        if choice.new_learner:
+            self.log.info("new learner (life %s): taking its version %d", choice.chosen.learner_life,
+                          choice.chosen.version)
+        return choice.loaded
 
-    timing = {"collect_s": 0.0, "wait_s": 0.0, "encode_s": 0.0, "publish_s": 0.0}
-    while not stop.is_set():
-        take_all()
-        if state["done"]:
-            log.info("training of run %s is finished: worker exits", run_name)
-            break
-        if not core.may_collect():
-            t0 = time.perf_counter()
-            deadline = time.monotonic() + cc.weights_timeout_s
-            while not stop.is_set() and time.monotonic() < deadline:
-                wake.wait(min(0.5, max(0.0, deadline - time.monotonic())))
-                wake.clear()
-                take_all()
-                if core.may_collect() or state["done"]:
-                    break
-            timing["wait_s"] = time.perf_counter() - t0
-            if stop.is_set() or state["done"]:
+    def take_taken_messages(self, datas) -> None:
+        """taken/1: how far the learner has taken our rollouts."""
+        wire = self.wire
+        for data in datas:
+            try:
+                learner_life, _, seqs = wire.decode_taken(data, self.limits)
+            except wire.MessageError as e:
+                self.drops.drop(e, source="taken")
                 continue
-            if not core.may_collect():
-                log.warning("no newer weights for %.0f s: acting again with version %d", cc.weights_timeout_s, core.version)
-                core.rollouts_this_version = 0
-        else:
-            timing["wait_s"] = 0.0
-        c = core.collect()
-        timing["collect_s"] = c.collect_s
+            if self.ident in seqs:
+                self.core.note_taken(learner_life, seqs[self.ident])
+
+    def take_assignments(self, datas) -> None:
+        wire = self.wire
+        for data in datas:
+            try:
+                assignment = wire.decode_assign(data, self.limits)
+                if assignment.worker != self.ident:
+                    raise wire.MessageError("owner", f"assignment for {assignment.worker}")
+                if not assignment.full and self.core.env is None:
+                    raise wire.MessageError("owner", "partial assignment before the first full one")
+                self.core.assign(assignment.slots, assignment.task_ids, assignment.tracks, assignment.full)
+                if assignment.full:
+                    self.log.info("assigned slots %s", _short(assignment.slots.tolist()))
+            except wire.MessageError as e:
+                self.drops.drop(e, source="task manager")
+            except ValueError as e:  # tracks that do not fit this worker
+                self.drops.drop(wire.MessageError("range", str(e)[:200]), source="task manager")
+
+    def take_all(self) -> None:
+        self.take_weights(self.weights_inbox.drain())
+        self.take_taken_messages(self.taken_inbox.drain())
+        self.take_assignments(self.assign_inbox.drain())
+
+    # ------------------------------------------------------------------ the loop
+    def wait_until_collectable(self) -> bool:
+        """Wait while the core says so (`ActorCore.wait_decision`), taking what arrives; False
+        when the worker was stopped or training finished meanwhile."""
+        from agileflight.cluster.actor import TIMED_OUT, WAIT
+
+        core = self.core
+        decision = core.wait_decision(0.0)
+        if decision != WAIT:
+            self.timing["wait_s"] = 0.0
+            return True
         t0 = time.perf_counter()
-        ep = M.episodes_to_arrays(c.episodes["returns"], c.episodes["gates"], c.episodes["laps"],
-                                  c.episodes["crashed"], c.episodes["success"], c.episodes["lap_times"])
-        data = M.encode_rollout(c.rollout, ident, c.seq, core.epoch, c.slots, c.task_ids, ep, timing)
-        ret = M.encode_returns(ident, c.seq, c.rollout.version, c.slots, c.task_ids, c.returns, c.summary,
-                               {"dropped": drops.total, "rollout_bytes": len(data), **timing})
+        started = time.monotonic()
+        while decision == WAIT and not self.stop.is_set():
+            self.wake.wait(min(0.5, core.wait_left_s(time.monotonic() - started)))
+            self.wake.clear()
+            self.take_all()
+            if core.training_finished:
+                break
+            decision = core.wait_decision(time.monotonic() - started)
+        self.timing["wait_s"] = time.perf_counter() - t0
+        if self.stop.is_set() or core.training_finished:
+            return False
+        if decision == TIMED_OUT:
+            self.log.warning("no newer weights for %.0f s: acting again with version %d", core.weights_timeout_s,
+                             core.version)
+            core.give_up_waiting()
+        return True
+
+    def collect_and_publish(self) -> None:
+        wire, timing = self.wire, self.timing
+        collected = self.core.collect()
+        timing["collect_s"] = collected.collect_s
+        t0 = time.perf_counter()
+        episodes = collected.episodes
+        ep = wire.episodes_to_arrays(episodes["returns"], episodes["gates"], episodes["laps"], episodes["crashed"],
+                                     episodes["success"], episodes["lap_times"])
+        data = wire.encode_rollout(collected.rollout, self.ident, collected.seq, self.core.learner_life, collected.slots,
+                                   collected.task_ids, ep, timing)
+        returns = wire.encode_returns(self.ident, collected.seq, collected.rollout.version, collected.slots,
+                                      collected.task_ids, collected.returns, collected.summary,
+                                      {"dropped": self.drops.total, "rollout_bytes": len(data), **timing})
         t1 = time.perf_counter()
-        pub_roll.put(data)
-        pub_ret.put(ret)
+        self.rollout_publisher.put(data)
+        self.returns_publisher.put(returns)
         timing["encode_s"] = t1 - t0
         timing["publish_s"] = time.perf_counter() - t1
-    return 0
 
 
 def _short(slots: list[int]) -> str:
@@ -252,6 +309,8 @@ def _short(slots: list[int]) -> str:
 def run_many(args) -> int:
     """`--count N`: N fresh worker processes, each with its own session (this one holds none);
     SIGTERM and Ctrl-C are passed on to them. The exit status is the worst of theirs."""
+    from services.processes import service_env, start_module, stop_processes
+
     if args.router is None:
         args.router = local_router()[0]
     argv = ["--router", args.router, "--lease-ms", str(args.lease_ms), "--log-level", args.log_level]
@@ -260,14 +319,14 @@ def run_many(args) -> int:
             argv += [flag, value]
     if args.envs:
         argv += ["--envs", str(args.envs)]
-    env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", PYTHONUNBUFFERED="1")
+    env = service_env(threads=1)
     procs = []
     for i in range(args.count):
         extra = ["--id", f"{args.id}-{i}"] if args.id else []
         if args.log_file:
             root, ext = os.path.splitext(args.log_file)
             extra += ["--log-file", f"{root}-{i}{ext or '.log'}"]
-        procs.append(subprocess.Popen([sys.executable, "-m", "services.worker", *argv, *extra], env=env))
+        procs.append(start_module("services.worker", [*argv, *extra], env=env))
     print(f"started {args.count} workers (pids {', '.join(str(p.pid) for p in procs)}); Ctrl-C stops them", flush=True)
 
     def forward(signum, frame):
@@ -280,12 +339,7 @@ def run_many(args) -> int:
         while any(p.poll() is None for p in procs):
             time.sleep(0.2)
     finally:
-        for p in procs:
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_processes(procs, grace_s=30.0)
     return max((p.returncode or 0) for p in procs) if procs else 0
 
 

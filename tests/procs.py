@@ -1,9 +1,9 @@
 """Real service processes for integration tests: started with one torch thread, logged to
 files, waited on with bounded polls, and stopped in teardown whatever happens (SIGTERM,
-then SIGKILL)."""
+then SIGKILL). They are started and stopped as `make up` and `agileflight bench cluster`
+start and stop them (services/processes.py)."""
 from __future__ import annotations
 
-import os
 import signal
 import socket
 import subprocess
@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+from services.processes import ROOT, service_env, start_module, stop_processes
+
 CLUSTER_CONFIG = ROOT / "tests" / "configs" / "cluster_tiny.yaml"  # the cluster tests' tiny run
 CLUSTER_RUN = "cluster_tiny"
 
@@ -25,9 +26,8 @@ def free_port() -> int:
 
 
 def child_env(**extra: str) -> dict:
-    env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", PYTHONUNBUFFERED="1", **extra)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
+    """A test child's environment: one compute thread, the checkout importable, `extra`."""
+    return service_env(threads=1, importable=True, **extra)
 
 
 def cli(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
@@ -57,11 +57,15 @@ class Procs:
         self.procs: dict[str, subprocess.Popen] = {}
 
     def start(self, name: str, module: str, *args: str, **env: str) -> subprocess.Popen:
-        with open(self.logs / f"{name}.log", "ab") as out:
-            p = subprocess.Popen([sys.executable, "-m", module, *args], cwd=ROOT, env=child_env(**env),
-                                 stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT)
+        p = start_module(module, args, log=self.logs / f"{name}.log", env=child_env(**env), cwd=ROOT)
         self.procs[name] = p
         return p
+
+    def kill(self, name: str, sig: int = signal.SIGKILL) -> None:
+        """Signal one process (SIGKILL by default) and wait for it."""
+        p = self.procs[name]
+        p.send_signal(sig)
+        p.wait(timeout=20)
 
     def alive(self, name: str) -> bool:
         return self.procs[name].poll() is None
@@ -79,16 +83,4 @@ class Procs:
 
     def close(self, grace_s: float = 15.0) -> None:
         """SIGTERM to all (the services then close their sessions), SIGKILL to what is left."""
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        end = time.monotonic() + grace_s
-        for p in self.procs.values():
-            try:
-                p.wait(timeout=max(0.1, end - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                pass
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait(timeout=10)
+        stop_processes(self.procs.values(), grace_s)

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from procs import CLUSTER_CONFIG as CONFIG, CLUSTER_RUN as RUN, ROOT, child_env, free_port, wait_for
+from procs import CLUSTER_CONFIG as CONFIG, CLUSTER_RUN as RUN, ROOT, Procs, child_env, free_port, wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -28,19 +28,13 @@ class Cluster:
         self.base = base
         self.runs = base / "runs"
         self.logs = base / "logs"
-        self.logs.mkdir(parents=True, exist_ok=True)
+        self.procs = Procs(self.logs)
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
-        self.procs: dict[str, subprocess.Popen] = {}
         self.run_dir = self.runs / RUN
 
     # -------------------------------------------------------------- processes
     def start(self, name: str, module: str, *args: str) -> subprocess.Popen:
-        out = open(self.logs / f"{name}.log", "ab")
-        p = subprocess.Popen([sys.executable, "-m", module, *args], cwd=ROOT, env=child_env(),
-                             stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT)
-        out.close()
-        self.procs[name] = p
-        return p
+        return self.procs.start(name, module, *args)
 
     def router(self):
         return self.start("router", "services.router", "--listen", self.endpoint)
@@ -57,27 +51,13 @@ class Cluster:
         return self.start(ident, "services.worker", "--router", self.endpoint, "--id", ident, "--lease-ms", "1000")
 
     def kill(self, name: str, sig=signal.SIGKILL) -> None:
-        p = self.procs[name]
-        p.send_signal(sig)
-        p.wait(timeout=20)
+        self.procs.kill(name, sig)
 
     def close(self) -> None:
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        end = time.monotonic() + 15
-        for p in self.procs.values():
-            try:
-                p.wait(timeout=max(0.1, end - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                pass
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait(timeout=10)
+        self.procs.close(grace_s=15.0)
 
     def alive(self, name: str) -> bool:
-        return self.procs[name].poll() is None
+        return self.procs.alive(name)
 
     def logs_tail(self, n: int = 15) -> str:
         out = []
@@ -195,7 +175,7 @@ INJECT = textwrap.dedent("""
     from agileflight.cluster import wire as M
     from agileflight.rl.ppo import Rollout
     from services.common import open_session, Keys, query, BLOCK
-    endpoint, run, epoch, version, worker = sys.argv[1:6]
+    endpoint, run, learner_life, version, worker = sys.argv[1:6]
     version = int(version)
     k = Keys(run)
     s = open_session("client", endpoint, wait_s=10)
@@ -207,8 +187,8 @@ INJECT = textwrap.dedent("""
         return Rollout(obs, torch.zeros(T, N, A), torch.zeros(T, N), torch.zeros(T, N), z, z.clone(),
                        torch.zeros(N, D), torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long),
                        torch.zeros(0, D), v)
-    def enc(r, ep=epoch):
-        return M.encode_rollout(r, "intruder", 0, ep, list(range(900, 900 + r.obs.shape[1])), [0] * r.obs.shape[1])
+    def enc(r, life=learner_life):
+        return M.encode_rollout(r, "intruder", 0, life, list(range(900, 900 + r.obs.shape[1])), [0] * r.obs.shape[1])
     bad = {
         "garbage": b"\\x00\\xffnot msgpack at all",
         "schema": M.encode_hello("intruder", 4),
@@ -218,7 +198,7 @@ INJECT = textwrap.dedent("""
         "size": b"\\x00" * (3 << 20),
         "version": enc(rollout(v=version + 10 ** 6)),
         "stale": enc(rollout(v=0)),
-        "epoch": enc(rollout(), ep="an-old-learner"),
+        "epoch": enc(rollout(), life="an-old-learner"),  # the drop kind of another learner life's samples
     }
     for name, data in bad.items():
         s.put(k.rollouts("intruder"), data, congestion_control=BLOCK)
@@ -237,6 +217,7 @@ def test_bad_messages_are_dropped_and_counted(cluster):
     s = cluster.status()
     assert s is not None
     v0 = s["learner"]["version"]
+    # "epoch": the learner life's id, as learner_status/1 names it
     r = subprocess.run([sys.executable, "-c", INJECT, cluster.endpoint, RUN, s["learner"]["epoch"], str(v0), "w0"],
                        cwd=ROOT, env=child_env(), capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
@@ -320,9 +301,9 @@ def test_learner_restart_resumes_version_steps_optimizer_normalizer(cluster):
     assert ck2["ppo"]["version"] > version and ck2["env_steps"] > steps
     assert max(float(v["step"]) for v in ck2["ppo"]["optimizer"]["state"].values()) > opt_step
     assert ck2["ppo"]["norm"]["count"] > norm_count
-    # the workers took the new learner's weights (a new epoch) and deliver to it
+    # the workers took the new learner's weights (a new learner life) and deliver to it
     assert all(w["accepted"] >= 1 for w in s["workers"] if w["alive"])
     # the new learner's first update continued the checkpoint's version and env-step count
     lines = [json.loads(x) for x in (cluster.run_dir / "metrics.jsonl").read_text().splitlines()]
-    first = next(x for x in lines if x["epoch"] == L["epoch"])
+    first = next(x for x in lines if x["epoch"] == L["epoch"])  # the new learner life's lines
     assert first["version"] == version + 1 and first["env_steps"] > steps

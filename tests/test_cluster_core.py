@@ -25,62 +25,62 @@ def config(*overrides):
     return load_train_config(CONFIG, list(overrides))
 
 
-def rollout_msg(worker, version, epoch, n=4, slots=None):
+def rollout_msg(worker, version, learner_life, n=4, slots=None):
     z = torch.zeros(T, n, dtype=torch.bool)
     r = Rollout(torch.randn(T, n, 40), torch.randn(T, n, 4), -torch.rand(T, n), torch.randn(T, n), z, z.clone(),
                 torch.randn(n, 40), torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long),
                 torch.zeros(0, 40), version)
     slots = list(range(n)) if slots is None else slots
     ep = M.episodes_to_arrays([1.0], [2], [0], [False], [False], [])
-    return M.decode_rollout(M.encode_rollout(r, worker, 0, epoch, slots, [0] * n, ep), M.Limits(steps=T))
+    return M.decode_rollout(M.encode_rollout(r, worker, 0, learner_life, slots, [0] * n, ep), M.Limits(steps=T))
 
 
 # ------------------------------------------------------------------------------ learner
 def test_learner_sync_batch_waits_for_every_live_producer(tmp_path):
     core = LearnerCore(config("cluster.max_policy_lag=0"), tmp_path)
     core.set_live({"a", "b"})
-    assert core.offer(rollout_msg("a", 0, core.epoch)) == "accepted"
+    assert core.offer(rollout_msg("a", 0, core.learner_life)) == "accepted"
     assert core.ready()  # b has not produced yet: not waited for
     core.update()
     assert core.version == 1 and core.env_steps == 80
-    assert core.offer(rollout_msg("b", 0, core.epoch)) == "stale"  # acted by version 0
-    assert core.offer(rollout_msg("a", 1, core.epoch)) == "accepted"
+    assert core.offer(rollout_msg("b", 0, core.learner_life)) == "stale"  # acted by version 0
+    assert core.offer(rollout_msg("a", 1, core.learner_life)) == "accepted"
     assert not core.ready()  # b produces now: the batch waits for it
-    assert core.offer(rollout_msg("b", 1, core.epoch)) == "accepted"
+    assert core.offer(rollout_msg("b", 1, core.learner_life)) == "accepted"
     assert core.ready()
     rec = core.update()
     assert rec["rollouts"] == 2 and rec["batch_steps"] == 160 and rec["lag_max"] == 0
     assert core.lag_hist == {0: 3} and core.dropped["stale"] == 1
     # a worker that leaves is not waited for
-    core.offer(rollout_msg("a", 2, core.epoch))
+    core.offer(rollout_msg("a", 2, core.learner_life))
     assert not core.ready()
     core.worker_left("b")
     assert core.ready()
 
 
-def test_learner_drops_other_epochs_and_rejects_future_versions(tmp_path):
+def test_learner_drops_other_learner_lives_and_rejects_future_versions(tmp_path):
     core = LearnerCore(config(), tmp_path)
     core.set_live({"a"})
-    assert core.offer(rollout_msg("a", 0, "previous-learner")) == "epoch"
+    assert core.offer(rollout_msg("a", 0, "previous-learner")) == "epoch"  # the drop kind of another learner life
     with pytest.raises(M.MessageError) as e:
-        core.offer(rollout_msg("a", 5, core.epoch))
+        core.offer(rollout_msg("a", 5, core.learner_life))
     assert e.value.kind == "version"
-    assert core.offer(rollout_msg("intruder", 0, core.epoch)) == "accepted"  # no token: never waited for
+    assert core.offer(rollout_msg("intruder", 0, core.learner_life)) == "accepted"  # no token: never waited for
     assert "intruder" not in core.producers and not core.batch[0].lag
 
 
 def test_learner_async_lag_and_batch_steps(tmp_path):
     core = LearnerCore(config("cluster.max_policy_lag=1", "cluster.batch_steps=160"), tmp_path)
     core.set_live({"a", "b"})
-    core.offer(rollout_msg("a", 0, core.epoch))
-    core.offer(rollout_msg("b", 0, core.epoch))
+    core.offer(rollout_msg("a", 0, core.learner_life))
+    core.offer(rollout_msg("b", 0, core.learner_life))
     core.update()
-    assert core.offer(rollout_msg("a", 0, core.epoch)) == "accepted"  # one version old: fine
+    assert core.offer(rollout_msg("a", 0, core.learner_life)) == "accepted"  # one version old: fine
     assert not core.ready()
-    assert core.offer(rollout_msg("a", 1, core.epoch)) == "accepted"
+    assert core.offer(rollout_msg("a", 1, core.learner_life)) == "accepted"
     assert core.ready()  # 160 steps
     core.update()
-    assert core.offer(rollout_msg("b", 0, core.epoch)) == "stale"  # two versions old
+    assert core.offer(rollout_msg("b", 0, core.learner_life)) == "stale"  # two versions old
     assert core.lag_hist == {0: 3, 1: 1}
 
 
@@ -88,24 +88,24 @@ def test_learner_reports_what_an_update_takes(tmp_path):
     core = LearnerCore(config(), tmp_path)
     core.set_live({"a", "b"})
     for worker, seq in (("a", 0), ("b", 0), ("a", 1)):
-        msg = rollout_msg(worker, 0, core.epoch)
+        msg = rollout_msg(worker, 0, core.learner_life)
         msg.seq = seq
         core.offer(msg)
     stale = rollout_msg("b", 0, "previous-learner")
     stale.seq = 7
     core.offer(stale)  # dropped rollouts count as taken: nothing of b's is waiting
-    assert core.taken() == {"a": 1, "b": 7}
+    assert core.taken_seqs() == {"a": 1, "b": 7}
     core.worker_left("b")
-    assert core.taken() == {"a": 1}
-    epoch, version, taken = M.decode_taken(M.encode_taken(core.epoch, core.version + 1, core.taken()))
-    assert (epoch, version, taken) == (core.epoch, 1, {"a": 1})
+    assert core.taken_seqs() == {"a": 1}
+    learner_life, version, seqs = M.decode_taken(M.encode_taken(core.learner_life, core.version + 1, core.taken_seqs()))
+    assert (learner_life, version, seqs) == (core.learner_life, 1, {"a": 1})
 
 
 def test_learner_batch_timeout(tmp_path):
     core = LearnerCore(config("cluster.batch_timeout_s=5", "cluster.max_policy_lag=0"), tmp_path)
     core.set_live({"a", "b"})
     core.producers = {"a", "b"}
-    core.offer(rollout_msg("a", 0, core.epoch))
+    core.offer(rollout_msg("a", 0, core.learner_life))
     assert not core.ready()
     assert core.ready(now=core.batch[0].received + 6)
 
@@ -114,13 +114,13 @@ def test_learner_checkpoints_resume_and_evaluate_format(tmp_path):
     core = LearnerCore(config(), tmp_path)
     core.set_live({"a"})
     for v in range(3):
-        core.offer(rollout_msg("a", v, core.epoch))
+        core.offer(rollout_msg("a", v, core.learner_life))
         core.update()
     core.save()
     ck = torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=False)
     assert {"ppo", "config", "env_steps", "iteration"} <= set(ck) and ck["config"]["cluster"]["max_policy_lag"] == 0
     again = LearnerCore(config(), tmp_path)
-    assert again.resumed_from and again.version == 3 and again.env_steps == 240 and again.epoch != core.epoch
+    assert again.resumed_from and again.version == 3 and again.env_steps == 240 and again.learner_life != core.learner_life
     assert again.ppo.norm.count == core.ppo.norm.count
     lines = (tmp_path / "metrics.jsonl").read_text().splitlines()
     assert [json.loads(x)["version"] for x in lines] == [1, 2, 3]
@@ -189,8 +189,8 @@ def test_actor_core_collects_and_respects_the_lag(tmp_path):
     src = LearnerCore(cfg, tmp_path)
     actor = ActorCore(cfg, 4, seed=3)
     assert not actor.ready
-    w = M.decode_weights(M.encode_weights(src.policy_state(), src.epoch), actor.actor_shapes())
-    actor.load_weights(w.state, w.epoch)
+    w = M.decode_weights(M.encode_weights(src.policy_state(), src.learner_life), actor.actor_shapes())
+    actor.load_weights(w.state, w.learner_life)
     tm = TaskManagerCore(cfg, tmp_path / "tm", log=lambda *a: None)
     p = tm.hello("w", 4)
     actor.assign(p.slots, p.task_ids, p.tracks, full=True)
@@ -199,22 +199,22 @@ def test_actor_core_collects_and_respects_the_lag(tmp_path):
     assert c.rollout.obs.shape == (T, 4, 40) and c.rollout.version == 0 and c.returns.shape == (4,)
     assert np.allclose(c.returns, c.rollout.rewards.sum(0).numpy())
     assert not actor.may_collect()  # the learner has not taken it yet: wait
-    actor.taken("previous-learner", 0)
+    actor.note_taken("previous-learner", 0)
     assert not actor.may_collect()  # another learner life's word does not count
-    actor.taken(src.epoch, 0)
+    actor.note_taken(src.learner_life, 0)
     assert actor.may_collect()  # max_policy_lag 1: collect while the learner updates
     assert actor.collect().seq == 1
-    actor.taken(src.epoch, 1)
+    actor.note_taken(src.learner_life, 1)
     assert not actor.may_collect()  # at most max_policy_lag + 1 rollouts with one version
-    actor.load_weights(w.state, w.epoch)
+    actor.load_weights(w.state, w.learner_life)
     assert actor.may_collect()
     sync = ActorCore(config("cluster.max_policy_lag=0"), 4, seed=3)
-    sync.load_weights(w.state, w.epoch)
+    sync.load_weights(w.state, w.learner_life)
     sync.assign(p.slots, p.task_ids, p.tracks, full=True)
     sync.collect()
-    sync.taken(src.epoch, 0)
+    sync.note_taken(src.learner_life, 0)
     assert not sync.may_collect()  # synchronous: one rollout per version, whatever was taken
-    assert not actor.wants(0, src.epoch) and actor.wants(1, src.epoch) and actor.wants(0, "new-learner")
+    assert not actor.wants(0, src.learner_life) and actor.wants(1, src.learner_life) and actor.wants(0, "new-learner")
     # a partial assignment switches one slot's track
     t = p.tracks[1]
     n = actor.assign([p.slots[0], 999], [50, 51], [t, t], full=False)

@@ -1,6 +1,7 @@
 """The cluster's library side: what the services compute, without the network.
 
-- `config`: the `cluster:` section of a train config (router endpoint, slots, policy lag, timings).
+- `config`: the `cluster:` section of a train config (router endpoint, slots, policy lag, timings),
+  and `DEFAULT_ROUTER`, the endpoint when nothing says otherwise.
 - `wire`: every message the services exchange, encoded, decoded and validated (msgpack, arrays only).
 - `learner`: `LearnerCore`, batches of rollouts -> PPO updates -> weights and checkpoints.
 - `actor`: `ActorCore`, a worker's slots stepped by a copy of the actor.

@@ -11,18 +11,28 @@ Slots: the task manager numbers slots across the cluster; a worker holds `num_sl
 local index j <-> global slot `slots[j]`, each with the task id of its current track (echoed
 with its return so that a value earned on a track that was switched meanwhile is dropped).
 
+Weights: `take_weights` picks the newest of the weights messages that arrived and loads it
+when it replaces ours (a newer version, or the first weights of a new learner life: the id
+of one learner process, `learner_life`, which a restarted learner changes even when its
+version is lower).
+
 Policy lag: L = `max_policy_lag` = 0 is the synchronous loop: act one rollout with a
 version, send it, wait for the update's new weights. With L > 0 a worker acts again with the
 same version (at most L + 1 rollouts with one version, `may_collect`) once the learner has
-taken its last rollout into an update (the learner's `taken/1` message): it collects while
-the learner updates, and never produces a rollout that would wait behind another of its own
-and arrive too old to be used.
+taken its last rollout into an update (the learner's `taken/1` message, `note_taken`): it
+collects while the learner updates, and never produces a rollout that would wait behind
+another of its own and arrive too old to be used.
+
+Waiting: `wait_decision(waited_s)` says what the worker does next: collect now, wait for
+newer weights (or the learner's `taken/1`), or, after `cluster.weights_timeout_s` of waiting,
+give up waiting and act again with the weights it has (`give_up_waiting`).
 """
 from __future__ import annotations
 
 import time
 import zlib
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import torch
@@ -51,6 +61,22 @@ class Collected:
     collect_s: float
 
 
+# What a worker does next (ActorCore.wait_decision)
+COLLECT = "collect"  # collect a rollout with the weights it has
+WAIT = "wait"  # wait for newer weights (or for the learner to take its last rollout)
+TIMED_OUT = "timed_out"  # waited weights_timeout_s for them: act again with the weights it has
+
+
+@dataclass
+class WeightsChoice:
+    """What `ActorCore.take_weights` did with the weights messages that arrived."""
+
+    chosen: Any = None  # the newest of them (None: there were none)
+    loaded: bool = False  # chosen replaced our weights
+    new_learner: bool = False  # loaded, and from another learner life than the weights we had
+    stale: bool = False  # chosen is an older version of our own learner life's: ignored
+
+
 @dataclass
 class ActorCore:
     cfg: TrainConfig
@@ -60,12 +86,13 @@ class ActorCore:
     env: RacingEnv | None = None
     slots: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     task_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
-    epoch: str = ""
+    learner_life: str = ""  # the learner life (one learner process) whose weights we act with
     has_weights: bool = False
+    training_finished: bool = False  # weights marked done arrived: the run is over
     rollouts_this_version: int = 0
     ignored_slots: int = 0
     seq: int = -1  # number of the last rollout collected
-    taken_seq: int = -1  # the learner has taken our rollouts up to this number
+    taken_up_to: int = -1  # the learner has taken our rollouts up to this number
 
     def __post_init__(self) -> None:
         if self.num_slots < 1:
@@ -83,20 +110,40 @@ class ActorCore:
         """{name: shape} of the actor: what incoming weights must match."""
         return {k: tuple(v.shape) for k, v in self.ppo.actor.state_dict().items()}
 
-    def wants(self, version: int, epoch: str) -> bool:
-        """Whether weights of (version, epoch) replace ours: newer, or from a new learner life."""
-        return not self.has_weights or epoch != self.epoch or version > self.ppo.version
+    def wants(self, version: int, learner_life: str) -> bool:
+        """Whether weights of (version, learner_life) replace ours: newer, or from a new learner life."""
+        return not self.has_weights or learner_life != self.learner_life or version > self.ppo.version
 
-    def load_weights(self, state: dict, epoch: str) -> None:
+    def load_weights(self, state: dict, learner_life: str) -> None:
         self.ppo.load_policy_state(state)
-        self.epoch = epoch
+        self.learner_life = learner_life
         self.has_weights = True
         self.rollouts_this_version = 0
 
-    def taken(self, epoch: str, seq: int) -> None:
-        """The learner (life `epoch`) took our rollouts up to `seq` into an update."""
-        if epoch == self.epoch:
-            self.taken_seq = max(self.taken_seq, int(seq))
+    def take_weights(self, offers) -> WeightsChoice:
+        """Of the weights messages that arrived, in order (anything with `version`,
+        `learner_life`, `done` and `state`, as wire.WeightsMessage), take the newest: the last
+        one of a learner life other than the one before it, else the highest version. Marks
+        the run finished when it says done, and loads it when it replaces ours (`wants`)."""
+        chosen = None
+        for offer in offers:
+            if chosen is None or offer.learner_life != chosen.learner_life or offer.version > chosen.version:
+                chosen = offer
+        if chosen is None:
+            return WeightsChoice()
+        if chosen.done:
+            self.training_finished = True
+        if not self.wants(chosen.version, chosen.learner_life):
+            stale = chosen.learner_life == self.learner_life and chosen.version < self.version
+            return WeightsChoice(chosen, stale=stale)
+        new_learner = self.has_weights and chosen.learner_life != self.learner_life
+        self.load_weights(chosen.state, chosen.learner_life)
+        return WeightsChoice(chosen, loaded=True, new_learner=new_learner)
+
+    def note_taken(self, learner_life: str, seq: int) -> None:
+        """The learner (life `learner_life`) took our rollouts up to `seq` into an update."""
+        if learner_life == self.learner_life:
+            self.taken_up_to = max(self.taken_up_to, int(seq))
 
     def may_collect(self) -> bool:
         """Ready, and either weights not acted with yet, or (max_policy_lag > 0) fewer than
@@ -105,7 +152,32 @@ class ActorCore:
             return False
         if self.rollouts_this_version == 0:
             return True
-        return self.rollouts_this_version <= self.cfg.cluster.max_policy_lag and self.taken_seq >= self.seq
+        return self.rollouts_this_version <= self.cfg.cluster.max_policy_lag and self.taken_up_to >= self.seq
+
+    # ------------------------------------------------------------------ waiting
+    @property
+    def weights_timeout_s(self) -> float:
+        return self.cfg.cluster.weights_timeout_s
+
+    def wait_decision(self, waited_s: float) -> str:
+        """What to do next, having waited `waited_s` seconds since the worker last found it
+        could not collect: COLLECT (`may_collect`), WAIT (for newer weights or the learner's
+        taken/1), or TIMED_OUT (waited `cluster.weights_timeout_s`: call `give_up_waiting`, then
+        collect with the weights we have). A worker without weights or tracks only waits."""
+        if self.may_collect():
+            return COLLECT
+        if not self.ready or waited_s < self.weights_timeout_s:
+            return WAIT
+        return TIMED_OUT
+
+    def wait_left_s(self, waited_s: float) -> float:
+        """Seconds of waiting left before TIMED_OUT."""
+        return max(0.0, self.weights_timeout_s - waited_s)
+
+    def give_up_waiting(self) -> None:
+        """No newer weights came in `cluster.weights_timeout_s`: act again with ours, as if
+        they had just arrived (their rollout count starts over)."""
+        self.rollouts_this_version = 0
 
     # ------------------------------------------------------------------ tracks
     @property

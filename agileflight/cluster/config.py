@@ -15,11 +15,15 @@ from agileflight.config import require
 
 _ENDPOINT = re.compile(r"^(tcp|tls|udp|quic|ws|unixsock-stream)/.+$")
 
+# The router endpoint when nothing says otherwise: loopback, Zenoh's usual port. The one place
+# it is written; services/, the commands and the tests take it from here.
+DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
+
 
 @dataclass
 class ClusterConfig:
     # where the processes meet: routers listen here, every other process connects here
-    router: str = "tcp/127.0.0.1:7447"
+    router: str = DEFAULT_ROUTER
     # extra Zenoh settings (json5: TLS, user-password, access control); see deploy/
     zenoh_config: str = ""
     # workers `make up` starts on this machine (0: one per core)
@@ -58,7 +62,7 @@ class ClusterConfig:
 
     def __post_init__(self) -> None:
         require(bool(_ENDPOINT.match(self.router)), "cluster.router",
-                f"expected a Zenoh endpoint like tcp/127.0.0.1:7447, got {self.router!r}")
+                f"expected a Zenoh endpoint like {DEFAULT_ROUTER}, got {self.router!r}")
         require(self.workers >= 0, "cluster.workers", "must be >= 0")
         require(self.envs_per_worker >= 0, "cluster.envs_per_worker", "must be >= 0")
         require(self.max_policy_lag >= 0, "cluster.max_policy_lag", "must be >= 0")

@@ -1,9 +1,11 @@
 """What the learner computes: batches of rollouts -> PPO updates -> weights and checkpoints.
 
 `LearnerCore` is the learner service without the network. Rollouts come in (`offer`), each
-with the worker that sent it, the policy version that acted and the learner life (`epoch`)
-whose weights it used. A sample older than `cluster.max_policy_lag` versions, or from a
-previous learner life, is dropped and counted; the accepted ones wait in the batch.
+with the worker that sent it, the policy version that acted and the learner life whose
+weights it used (`learner_life`: a fresh id per learner process, so that a restarted learner
+knows the samples acted by its predecessor's weights; `epoch` on the wire, not a PPO epoch).
+A sample older than `cluster.max_policy_lag` versions, or from a previous learner life, is
+dropped and counted; the accepted ones wait in the batch.
 
 When is a batch complete (`ready`)?
 - every worker that is alive and has produced in this learner life has delivered a rollout
@@ -15,6 +17,13 @@ When is a batch complete (`ready`)?
 A rollout arrives as the wire's arrays (`RolloutArrays`); `offer` makes the learner's
 `Rollout` of it. Then `update()` joins the batch (Rollout.cat), runs PPO.update, and writes
 one metrics line.
+
+`step()` is one turn of the service's loop once the rollouts that arrived are offered: when
+the batch is complete it says what the update takes (taken/1, with max_policy_lag > 0),
+updates, publishes the new weights and checkpoints when due, in that order; when training
+has just finished it writes the final checkpoint and publishes the weights marked done. The
+service gives it the two ways out (`announce_taken`, `publish_weights`) and only encodes
+and puts what they are given.
 Checkpoints have the in-process trainer's format (`Trainer.checkpoint_payload`), so
 `agileflight eval --checkpoint` reads them; a learner restarted on the same run directory
 resumes from the latest one with its version, env steps, optimizer and normalizer.
@@ -29,6 +38,7 @@ import time
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import torch
@@ -79,17 +89,26 @@ class _Item:
     lag: int
 
 
+@dataclass
+class StepResult:
+    """What one `LearnerCore.step` did."""
+
+    record: dict | None = None  # the update's metrics line; None: the batch was not complete
+    checkpoint: Path | None = None  # the checkpoint it wrote after the update (None: none was due)
+    finished_now: bool = False  # training reached total_env_steps: final checkpoint written, done weights published
+
+
 class LearnerCore:
     def __init__(self, cfg: TrainConfig, run_dir: str | Path, resume: bool = True, log=print) -> None:
         self.cfg = cfg
-        self.ccfg = cfg.cluster
+        self.cluster_cfg = cfg.cluster
         self.log = log
         torch.manual_seed(cfg.seed)
         self.dir = Path(run_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.store = CheckpointStore(self.dir / "checkpoints", keep=cfg.keep_checkpoints)
         self.ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, cfg.ppo, cfg.device, hover_action(cfg))
-        self.epoch = uuid.uuid4().hex[:12]  # this learner life: rollouts acted by another's weights are dropped
+        self.learner_life = uuid.uuid4().hex[:12]  # this process's id: rollouts acted by another's weights are dropped
         self.env_steps = 0
         self.iteration = 0
         self.wall_before = 0.0
@@ -120,7 +139,7 @@ class LearnerCore:
         self.producers: set[str] = set()  # workers that delivered in this life
         # counters
         self.lag_hist: collections.Counter = collections.Counter()
-        self.dropped: collections.Counter = collections.Counter()  # stale, epoch, done
+        self.dropped: collections.Counter = collections.Counter()  # stale, epoch (another learner life), done
         self.rollouts_in = 0
         self.window = EpisodeStats()  # episodes since the last metric window (for "best")
         self._window_t = time.time()
@@ -133,6 +152,7 @@ class LearnerCore:
         self.sizes = collections.deque(maxlen=200)  # bytes per rollout
         self.per_worker: dict[str, dict] = {}
         self.time = collections.Counter()  # seconds: update, decode, publish, checkpoint
+        self._finish_announced = self.finished  # a run resumed finished has nothing more to announce
 
     # ------------------------------------------------------------------ state
     @property
@@ -181,32 +201,32 @@ class LearnerCore:
     # ------------------------------------------------------------------ intake
     def offer(self, msg) -> str:
         """Take a decoded rollout (wire.RolloutMessage): 'accepted', or why it was dropped
-        ('stale': older than max_policy_lag, 'epoch': acted by a previous learner's weights,
-        'done': training is finished). A version from the future raises MessageError."""
+        ('stale': older than max_policy_lag, 'epoch': acted by the weights of another learner
+        life, 'done': training is finished). A version from the future raises MessageError."""
         now = time.time()
         self.rollouts_in += 1
-        w = self.per_worker.setdefault(msg.worker, {"rollouts": 0, "accepted": 0, "last_seen": now, "timing": {}})
-        w["rollouts"] += 1
-        w["last_seen"] = now
-        w["seq"] = max(w.get("seq", -1), int(msg.seq))
-        w["timing"] = dict(msg.timing)
-        w["slots"] = int(msg.rollout.obs.shape[1])
+        seen = self.per_worker.setdefault(msg.worker, {"rollouts": 0, "accepted": 0, "last_seen": now, "timing": {}})
+        seen["rollouts"] += 1
+        seen["last_seen"] = now
+        seen["seq"] = max(seen.get("seq", -1), int(msg.seq))
+        seen["timing"] = dict(msg.timing)
+        seen["slots"] = int(msg.rollout.obs.shape[1])
         self.latency.append(max(0.0, now - msg.sent_at))
         self.sizes.append(msg.size)
         if self.finished:
             self.dropped["done"] += 1
             return "done"
-        if msg.epoch != self.epoch:
+        if msg.learner_life != self.learner_life:
             self._producing(msg.worker)
             self.dropped["epoch"] += 1
             return "epoch"
         lag = check_version(msg.version, self.version)
         self._producing(msg.worker)
-        if lag > self.ccfg.max_policy_lag:
+        if lag > self.cluster_cfg.max_policy_lag:
             self.dropped["stale"] += 1
             return "stale"
         self.batch.append(_Item(rollout_of(msg.rollout), msg.worker, now, lag))
-        w["accepted"] += 1
+        seen["accepted"] += 1
         ep = msg.episodes
         self.window.returns += ep["ep_return"].tolist()
         self.window.gates += ep["ep_gates"].tolist()
@@ -223,19 +243,20 @@ class LearnerCore:
         if worker in self.live:
             self.producers.add(worker)
 
-    def taken(self) -> dict[str, int]:
-        """{worker: its last rollout seen}: what an update starting now has taken (in its batch or
-        dropped). Put as taken/1 before the update, so that workers collect while it runs."""
-        return {w: d["seq"] for w, d in self.per_worker.items() if w in self.live and "seq" in d}
+    def taken_seqs(self) -> dict[str, int]:
+        """{live worker: seq of its last rollout seen}: what an update starting now has taken (in
+        its batch or dropped). Put as taken/1 before the update, so that workers collect while it runs."""
+        return {worker: seen["seq"] for worker, seen in self.per_worker.items()
+                if worker in self.live and "seq" in seen}
 
     @property
     def batch_steps(self) -> int:
         return sum(i.rollout.num_steps for i in self.batch)
 
     def target_steps(self) -> int:
-        if self.ccfg.batch_steps:
-            return self.ccfg.batch_steps
-        return 0 if self.ccfg.max_policy_lag == 0 else self.cfg.num_envs * self.cfg.rollout_steps
+        if self.cluster_cfg.batch_steps:
+            return self.cluster_cfg.batch_steps
+        return 0 if self.cluster_cfg.max_policy_lag == 0 else self.cfg.num_envs * self.cfg.rollout_steps
 
     def ready(self, now: float | None = None) -> bool:
         if not self.batch or self.finished:
@@ -247,7 +268,7 @@ class LearnerCore:
         waiting_for = (self.producers & self.live) - {i.worker for i in self.batch}
         if not waiting_for:
             return True
-        return now - self.batch[0].received >= self.ccfg.batch_timeout_s
+        return now - self.batch[0].received >= self.cluster_cfg.batch_timeout_s
 
     # ------------------------------------------------------------------ update
     def update(self) -> dict:
@@ -263,7 +284,7 @@ class LearnerCore:
             self.lag_hist[lag] += 1
         self.env_steps += n
         self.ppo.set_progress(min(1.0, self.env_steps / self.cfg.total_env_steps))
-        upd = self.ppo.update(rollout)
+        update_stats = self.ppo.update(rollout)
         self.iteration += 1
         dt = time.perf_counter() - t0
         self.time["update"] += dt
@@ -280,11 +301,13 @@ class LearnerCore:
             ep.success += e["ep_success"].tolist()
             ep.best += e["lap_times"].tolist()
         self.last_episodes = ep.summary()
-        record = {"iteration": self.iteration, "version": self.version, "epoch": self.epoch, "env_steps": self.env_steps,
+        # "epoch": the learner life (its name in metrics.jsonl, as on the wire)
+        record = {"iteration": self.iteration, "version": self.version, "epoch": self.learner_life,
+                  "env_steps": self.env_steps,
                   "time": now, "wall_s": round(self.wall_before + now - self._t0, 3),
                   "env_steps_per_s": n / max(now - prev_t, 1e-9), "batch_steps": n, "rollouts": len(items),
                   "workers": len({i.worker for i in items}), "lag_mean": float(np.mean(lags)), "lag_max": max(lags),
-                  "update_s": dt, **self.last_episodes, **upd}
+                  "update_s": dt, **self.last_episodes, **update_stats}
         self.last_update = record
         self.metrics.write({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                             for k, v in record.items()})
@@ -302,6 +325,32 @@ class LearnerCore:
     def should_checkpoint(self) -> bool:
         return self.iteration % self.cfg.checkpoint_every == 0 or self.finished
 
+    # ------------------------------------------------------------------ one turn of the loop
+    def step(self, announce_taken: Callable[[int, dict[str, int]], None],
+             publish_weights: Callable[[], None]) -> StepResult:
+        """One turn of the learner's loop, after the rollouts that arrived were offered. When
+        the batch is complete (`ready`), in this order: with max_policy_lag > 0,
+        `announce_taken(version of the update that starts, taken_seqs())` (so that the workers
+        collect while it runs); the update; `publish_weights()` (the new version's); a
+        checkpoint when one is due. Then, once, when training has just finished: a final
+        checkpoint and `publish_weights()` again (now marked done: the workers stop)."""
+        result = StepResult()
+        if self.ready():
+            if self.cluster_cfg.max_policy_lag > 0:
+                announce_taken(self.version + 1, self.taken_seqs())
+            result.record = self.update()
+            t0 = time.perf_counter()
+            publish_weights()
+            self.time["publish"] += time.perf_counter() - t0
+            if self.should_checkpoint():
+                result.checkpoint = self.save()
+        if self.finished and not self._finish_announced:
+            self._finish_announced = True
+            self.save()
+            publish_weights()
+            result.finished_now = True
+        return result
+
     # ------------------------------------------------------------------ status
     def env_steps_per_s(self) -> float:
         if len(self._rate) < 2:
@@ -312,14 +361,14 @@ class LearnerCore:
     def status(self) -> dict:
         now = time.time()
         lat = sorted(self.latency)
-        upd = self.last_update
-        return {
-            "run": self.cfg.run, "epoch": self.epoch, "version": self.version, "iteration": self.iteration,
+        last = self.last_update
+        return {  # "epoch": the learner life (its name in learner_status/1, as on the wire)
+            "run": self.cfg.run, "epoch": self.learner_life, "version": self.version, "iteration": self.iteration,
             "env_steps": self.env_steps, "total_env_steps": self.cfg.total_env_steps,
             "env_steps_per_s": self.env_steps_per_s(), "finished": self.finished,
-            "max_policy_lag": self.ccfg.max_policy_lag, "resumed_from": self.resumed_from,
+            "max_policy_lag": self.cluster_cfg.max_policy_lag, "resumed_from": self.resumed_from,
             "uptime_s": now - self._t0, "wall_s": self.wall_before + now - self._t0,
-            "losses": {k: upd.get(k) for k in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac",
+            "losses": {k: last.get(k) for k in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac",
                                                 "lr", "action_std", "update_s")},
             "episodes": self.last_episodes,
             "checkpoint": self.last_checkpoint,
@@ -328,9 +377,10 @@ class LearnerCore:
             "rollouts_in": self.rollouts_in,
             "batch": {"rollouts": len(self.batch), "steps": self.batch_steps, "target_steps": self.target_steps(),
                       "waiting_for": sorted((self.producers & self.live) - {i.worker for i in self.batch})},
-            "workers": {w: {"rollouts": d["rollouts"], "accepted": d["accepted"], "slots": d.get("slots"),
-                            "last_seen_s": now - d["last_seen"], "timing": d["timing"], "alive": w in self.live}
-                        for w, d in self.per_worker.items()},
+            "workers": {worker: {"rollouts": seen["rollouts"], "accepted": seen["accepted"], "slots": seen.get("slots"),
+                                 "last_seen_s": now - seen["last_seen"], "timing": seen["timing"],
+                                 "alive": worker in self.live}
+                        for worker, seen in self.per_worker.items()},
             "live_workers": sorted(self.live),
             "latency_ms": {"median": 1e3 * statistics.median(lat) if lat else None,
                            "p90": 1e3 * lat[int(0.9 * (len(lat) - 1))] if lat else None},

@@ -59,7 +59,7 @@ class Push:
 class TaskManagerCore:
     def __init__(self, cfg: TrainConfig, run_dir: str | Path, resume: bool = True, log=print) -> None:
         self.cfg = cfg
-        self.ccfg = cfg.cluster
+        self.cluster_cfg = cfg.cluster
         self.log = log
         self.dir = Path(run_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
@@ -79,10 +79,10 @@ class TaskManagerCore:
         if resume and self.state_path.exists():
             state = json.loads(self.state_path.read_text())
             self.tasks.load_state_dict(state["tasks"])
-            self.workers = {w: [int(s) for s in slots] for w, slots in state["workers"].items()}
+            self.workers = {worker: [int(s) for s in slots] for worker, slots in state["workers"].items()}
             self.counts.update(state.get("counts", {}))
             self.last_return = {int(k): float(v) for k, v in state.get("last_return", {}).items()}
-            self.last_contact = {w: now for w in self.workers}
+            self.last_contact = {worker: now for worker in self.workers}
             self.resumed = True
         self._dirty = False
         self._last_save = 0.0
@@ -145,44 +145,44 @@ class TaskManagerCore:
     def reap(self, now: float | None = None) -> list[str]:
         """Free the workers neither alive nor heard from for liveliness_grace_s."""
         now = time.time() if now is None else now
-        grace = self.ccfg.liveliness_grace_s
-        out = [w for w in list(self.workers)
-               if w not in self.live and now - self.last_contact.get(w, self.started) > grace]
-        for w in out:
-            self.gone(w)
+        grace = self.cluster_cfg.liveliness_grace_s
+        out = [worker for worker in list(self.workers)
+               if worker not in self.live and now - self.last_contact.get(worker, self.started) > grace]
+        for worker in out:
+            self.gone(worker)
         return out
 
     # ------------------------------------------------------------------ returns
     def returns(self, msg) -> list[Push]:
         """One worker's returns (wire.ReturnsMessage); returns what to send back."""
-        w = msg.worker
+        worker = msg.worker
         now = time.time()
         self.counts["returns"] += 1
-        if w in self.gone_workers and w not in self.live:
+        if worker in self.gone_workers and worker not in self.live:
             self.counts["from_gone"] += 1
             return []
-        self.last_contact[w] = now
-        info = self.worker_info.setdefault(w, {"returns": 0})
+        self.last_contact[worker] = now
+        info = self.worker_info.setdefault(worker, {"returns": 0})
         info["returns"] += 1
         info["version"] = msg.version
         info["episodes"] = dict(msg.episodes)
         info["stats"] = dict(msg.stats)
         info["last"] = now
         slots = [int(s) for s in msg.slots]
-        if w not in self.workers:
+        if worker not in self.workers:
             # unknown: we lost our state or freed it as dead while it lived -> slots again
-            self.workers[w] = self._take(len(slots))
+            self.workers[worker] = self._take(len(slots))
             self.counts["reassigned"] += 1
-            self.log(f"worker {w} was not known: assigned {_ranges(self.workers[w])}")
+            self.log(f"worker {worker} was not known: assigned {_ranges(self.workers[worker])}")
             self.save()
-            return [self._slots_of(w)]
-        if set(slots) != set(self.workers[w]):
+            return [self._slots_of(worker)]
+        if set(slots) != set(self.workers[worker]):
             self.counts["owner_mismatch"] += 1
-            if len(self.workers[w]) != len(slots):
-                self.workers.pop(w)
-                self.workers[w] = self._take(len(slots))
+            if len(self.workers[worker]) != len(slots):
+                self.workers.pop(worker)
+                self.workers[worker] = self._take(len(slots))
                 self.save()
-            return [self._slots_of(w)]
+            return [self._slots_of(worker)]
         values = {s: float(v) for s, v in zip(slots, msg.values.tolist())}
         ids = {s: int(t) for s, t in zip(slots, msg.task_ids.tolist())}
         for s, v in values.items():
@@ -193,7 +193,7 @@ class TaskManagerCore:
             return []
         self.counts["switch_pushes"] += 1
         s_list = sorted(switched)
-        return [Push(w, False, s_list, [self.tasks.task_id(s) for s in s_list], [switched[s] for s in s_list])]
+        return [Push(worker, False, s_list, [self.tasks.task_id(s) for s in s_list], [switched[s] for s in s_list])]
 
     # ------------------------------------------------------------------ persistence
     def state_dict(self) -> dict:
@@ -214,7 +214,7 @@ class TaskManagerCore:
 
     def maybe_save(self, now: float | None = None) -> bool:
         now = time.time() if now is None else now
-        if self._dirty and now - self._last_save >= self.ccfg.task_state_every_s:
+        if self._dirty and now - self._last_save >= self.cluster_cfg.task_state_every_s:
             self.save()
             return True
         return False
@@ -226,22 +226,22 @@ class TaskManagerCore:
     # ------------------------------------------------------------------ status
     def status(self) -> dict:
         now = time.time()
-        st = self.tasks.stats()
-        owner = {s: w for w, slots in self.workers.items() for s in slots}
+        stats = self.tasks.stats()
+        owner = {s: worker for worker, slots in self.workers.items() for s in slots}
         slots = []
-        for d in st["slots"]:
-            s = d["slot"]
-            slots.append({**d, "worker": owner.get(s), "last_return": self.last_return.get(s)})
+        for slot_stats in stats["slots"]:
+            s = slot_stats["slot"]
+            slots.append({**slot_stats, "worker": owner.get(s), "last_return": self.last_return.get(s)})
         return {
-            "run": self.cfg.run, "resumed": self.resumed, "iteration": st["iteration"],
-            "num_slots": st["active_slots"], "unowned_slots": self.unowned(), "switches": st["switches"],
-            "tasks_seen": st["tasks_seen"], "tracks_generated": st["tracks_generated"],
-            "stale_returns": st["stale_returns"], "ignored_returns": st["ignored_returns"],
-            "p_switch": st["p_switch"], "source": st["source"], "slots": slots,
-            "workers": {w: {"slots": list(s), "alive": w in self.live,
-                            "last_contact_s": now - self.last_contact.get(w, self.started),
-                            **{k: v for k, v in self.worker_info.get(w, {}).items() if k != "last"}}
-                        for w, s in self.workers.items()},
+            "run": self.cfg.run, "resumed": self.resumed, "iteration": stats["iteration"],
+            "num_slots": stats["active_slots"], "unowned_slots": self.unowned(), "switches": stats["switches"],
+            "tasks_seen": stats["tasks_seen"], "tracks_generated": stats["tracks_generated"],
+            "stale_returns": stats["stale_returns"], "ignored_returns": stats["ignored_returns"],
+            "p_switch": stats["p_switch"], "source": stats["source"], "slots": slots,
+            "workers": {worker: {"slots": list(held), "alive": worker in self.live,
+                                 "last_contact_s": now - self.last_contact.get(worker, self.started),
+                                 **{k: v for k, v in self.worker_info.get(worker, {}).items() if k != "last"}}
+                        for worker, held in self.workers.items()},
             "counts": dict(self.counts), "state_file": str(self.state_path), "saves": self.saves,
             "last_save_s": now - self._last_save if self._last_save else None,
             "mean_return": float(np.mean(list(self.last_return.values()))) if self.last_return else None,

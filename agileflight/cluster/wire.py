@@ -9,15 +9,21 @@ large), that indices are in range and that names are sane. Anything wrong raises
 message and count it in a `DropCounter`, which warns at most once per interval per kind:
 no message can crash a service or reach the optimizer.
 
-Versions: a rollout carries the policy version that acted and the learner `epoch` (one id
-per learner process life) it came from; `check_version` rejects a version from the future.
-How old a sample may be is the learner's decision (`agileflight.cluster.learner`).
+Versions: a rollout carries the policy version that acted and the id of the learner life
+(one per learner process) whose weights acted; `check_version` rejects a version from the
+future. How old a sample may be is the learner's decision (`agileflight.cluster.learner`).
+
+Learner life: the cores and the services call it `learner_life`. On the wire, in this
+module's API (the encoders' `epoch` argument, the decoded messages' `epoch` attribute, the
+decoders' tuples) and in the drop kind "epoch" (a sample acted by another learner life's
+weights) it keeps its first name, `epoch`, so that messages and status stay as they were.
+It is not a PPO epoch (a pass over the minibatches of an update).
 
 | schema            | from -> to                      | what |
 |-------------------|---------------------------------|------|
 | rollout/1         | worker -> learner               | one rollout of all the worker's slots |
 | returns/1         | worker -> task manager          | per-slot cumulative rollout reward, episode counts |
-| weights/1         | learner -> workers              | actor weights, normalizer, version, epoch |
+| weights/1         | learner -> workers              | actor weights, normalizer, version, learner life (`epoch`) |
 | taken/1           | learner -> workers              | each worker's last rollout the next update uses (or dropped) |
 | assign/1          | task manager -> worker          | tracks (and task ids) for some or all of its slots |
 | hello/1           | worker -> task manager (query)  | "I am W and have n slots" |
@@ -56,6 +62,7 @@ __all__ = [
 log = logging.getLogger("agileflight.cluster.wire")
 
 # Why a message was dropped (the counters in `agileflight status`).
+# "epoch": acted by the weights of another learner life (see "Learner life" above).
 KINDS = ("size", "garbage", "schema", "field", "dtype", "shape", "nonfinite", "range",
          "version", "stale", "epoch", "owner")
 
@@ -202,10 +209,10 @@ def check_name(name: Any, what: str = "worker") -> str:
 def _get_array(m: Mapping, k: str, dtypes: tuple[str, ...], ndim: int, finite: bool = True,
                max_abs: float | None = None) -> np.ndarray:
     """Field `k` as a writable numpy array, after every check."""
-    d = m[k]
-    if not isinstance(d, dict) or set(d) != {"dtype", "shape", "bytes"}:
+    encoded = m[k]
+    if not isinstance(encoded, dict) or set(encoded) != {"dtype", "shape", "bytes"}:
         raise MessageError("field", f"{k}: expected an array map {{dtype, shape, bytes}}")
-    dtype, shape, buf = d["dtype"], d["shape"], d["bytes"]
+    dtype, shape, buf = encoded["dtype"], encoded["shape"], encoded["bytes"]
     if dtype not in dtypes:
         raise MessageError("dtype", f"{k}: dtype {str(dtype)[:20]!r}, expected {' or '.join(dtypes)}")
     if not isinstance(shape, list) or len(shape) != ndim or not all(
@@ -270,7 +277,7 @@ class RolloutMessage:
     worker: str
     seq: int
     version: int
-    epoch: str
+    epoch: str  # the learner life whose weights acted (its wire name)
     sent_at: float
     slots: np.ndarray  # [N] global slot numbers (task manager's)
     task_ids: np.ndarray  # [N]
@@ -278,6 +285,11 @@ class RolloutMessage:
     episodes: dict  # ep_return, ep_gates, ep_laps, ep_crashed, ep_success [E], lap_times [L]
     timing: dict  # the worker's seconds per phase of its last loop
     size: int = 0  # bytes on the wire
+
+    @property
+    def learner_life(self) -> str:
+        """The learner life whose weights acted (`epoch` on the wire)."""
+        return self.epoch
 
 
 def episodes_to_arrays(returns, gates, laps, crashed, success, lap_times) -> dict:
@@ -376,14 +388,14 @@ def _decode_episodes(ep: dict) -> dict:
     return out
 
 
-def _decode_floats(d: dict, what: str, max_items: int = 64) -> dict:
-    if len(d) > max_items:
-        raise MessageError("range", f"{what}: {len(d)} entries")
+def _decode_floats(values: dict, what: str, max_items: int = 64) -> dict:
+    if len(values) > max_items:
+        raise MessageError("range", f"{what}: {len(values)} entries")
     out = {}
-    for k in d:
+    for k in values:
         if not isinstance(k, str) or len(k) > 64:
             raise MessageError("field", f"{what}: bad key")
-        out[k] = _float(d, k)
+        out[k] = _float(values, k)
     return out
 
 
@@ -435,11 +447,16 @@ def decode_returns(data: bytes, limits: Limits | None = None) -> ReturnsMessage:
 @dataclass
 class WeightsMessage:
     version: int
-    epoch: str
+    epoch: str  # the learner life that published them (its wire name)
     done: bool  # training finished: workers stop
     published_at: float
     state: dict  # PPO.policy_state(): {"actor": {name: tensor}, "norm": {...}, "version"}
     size: int = 0
+
+    @property
+    def learner_life(self) -> str:
+        """The learner life that published these weights (`epoch` on the wire)."""
+        return self.epoch
 
 
 def encode_weights(policy_state: Mapping, epoch: str, done: bool = False, published_at: float | None = None) -> bytes:
@@ -493,30 +510,31 @@ def decode_weights(data: bytes, template: Mapping[str, tuple[int, ...]] | None =
     return WeightsMessage(version, epoch, _bool(m, "done"), _float(m, "published_at", 0.0), state, len(data))
 
 
-# ------------------------------------------------------------------------------ assign / hello
 # ------------------------------------------------------------------------------ taken
-def encode_taken(epoch: str, version: int, taken: Mapping[str, int]) -> bytes:
-    """Put by the learner as an update starts: {worker: seq of its last rollout processed}.
-    With max_policy_lag > 0 a worker whose last rollout is taken collects the next one while
-    the learner updates, instead of waiting for the new weights (agileflight.cluster.actor)."""
-    return pack("taken/1", {"epoch": epoch, "version": int(version), "taken": {str(k): int(v) for k, v in taken.items()}})
+def encode_taken(epoch: str, version: int, seqs: Mapping[str, int]) -> bytes:
+    """Put by the learner (life `epoch`) as the update of `version` starts: `seqs` is {worker:
+    seq of its last rollout processed}, the message's field `taken`. With max_policy_lag > 0
+    a worker whose last rollout is taken collects the next one while the learner updates,
+    instead of waiting for the new weights (agileflight.cluster.actor)."""
+    return pack("taken/1", {"epoch": epoch, "version": int(version), "taken": {str(k): int(v) for k, v in seqs.items()}})
 
 
 def decode_taken(data: bytes, limits: Limits | None = None) -> tuple[str, int, dict[str, int]]:
-    """(epoch, version of the update that starts, {worker: seq})."""
+    """(epoch: the learner life, version of the update that starts, {worker: seq of its last rollout taken})."""
     limits = limits or Limits()
     m = unpack(data, "taken/1", limits)
     _fields(m, ("epoch", "version", "taken"))
-    taken_in = _map(m, "taken")
-    if len(taken_in) > limits.max_slots:
-        raise MessageError("size", f"taken: {len(taken_in)} workers")
-    taken = {}
-    for k, v in taken_in.items():
+    seqs_in = _map(m, "taken")
+    if len(seqs_in) > limits.max_slots:
+        raise MessageError("size", f"taken: {len(seqs_in)} workers")
+    seqs = {}
+    for k in seqs_in:
         check_name(k)
-        taken[k] = _int(taken_in, k)
-    return _str(m, "epoch", 64), _int(m, "version"), taken
+        seqs[k] = _int(seqs_in, k)
+    return _str(m, "epoch", 64), _int(m, "version"), seqs
 
 
+# ------------------------------------------------------------------------------ assign / hello
 @dataclass
 class AssignMessage:
     worker: str
@@ -554,9 +572,9 @@ def decode_assign(data: bytes, limits: Limits | None = None) -> AssignMessage:
     if not isinstance(raw, list) or len(raw) != N:
         raise MessageError("shape", f"tracks: expected a list of {N} tracks")
     tracks = []
-    for i, d in enumerate(raw):
+    for i, track_map in enumerate(raw):
         try:
-            t = track_from_dict(d, where=f"tracks[{i}]")
+            t = track_from_dict(track_map, where=f"tracks[{i}]")
         except (ConfigError, ValueError, TypeError, KeyError) as e:
             raise MessageError("field", f"tracks[{i}]: {str(e)[:120]}") from None
         if not 1 <= t.num_gates <= limits.max_gates:
@@ -582,7 +600,7 @@ def encode_config(run: str, config: Mapping, epoch: str) -> bytes:
 
 
 def decode_config(data: bytes, limits: Limits | None = None):
-    """(run, TrainConfig, epoch); a config that does not type-check is a bad message."""
+    """(run, TrainConfig, epoch: the learner life); a config that does not type-check is a bad message."""
     from agileflight.config import ConfigError, from_dict
     from agileflight.training.config import TrainConfig
 
