@@ -220,3 +220,35 @@ def test_actor_core_collects_and_respects_the_lag(tmp_path):
     n = actor.assign([p.slots[0], 999], [50, 51], [t, t], full=False)
     assert n == 1 and actor.task_ids[0] == 50 and actor.env.tracks[0] is t and actor.ignored_slots == 1
     tm.close()
+
+
+def test_one_learner_update_equals_the_in_process_trainers_on_the_same_batch(tmp_path):
+    """A rollout through the wire into LearnerCore.update() gives the same weights, bit for
+    bit, as Trainer's PPO.update() on that rollout (same start weights, same RNG state)."""
+    from agileflight.training.rollout import EpisodeStats, collect
+    from agileflight.training.trainer import Trainer
+
+    cfg = config("ppo.epochs=2", "ppo.minibatch=80", "env.max_steps=15")  # truncations inside the rollout
+    trainer = Trainer(cfg, runs_dir=tmp_path / "t", quiet=True)
+    core = LearnerCore(cfg, tmp_path / "l")
+    core.ppo.load_state_dict(trainer.ppo.state_dict())
+    obs = trainer.env.reset()
+    rollout, _, _ = collect(trainer.env, trainer.ppo, obs, cfg.rollout_steps, EpisodeStats())
+    assert rollout.trunc_obs.shape[0] + int(rollout.terminated.sum()) > 0  # episodes end inside it
+    n = cfg.num_envs
+    msg = M.decode_rollout(M.encode_rollout(rollout, "w", 0, core.learner_life, list(range(n)), [0] * n),
+                           M.Limits(steps=cfg.rollout_steps))
+    assert core.offer(msg) == "accepted" and core.ready()
+
+    torch.manual_seed(11)
+    trainer.ppo.set_progress(rollout.num_steps / cfg.total_env_steps)
+    trainer.ppo.update(rollout)
+    torch.manual_seed(11)
+    core.update()
+    a, b = trainer.ppo.state_dict(), core.ppo.state_dict()
+    for net in ("actor", "critic"):
+        for k, w in a[net].items():
+            assert torch.equal(w, b[net][k]), f"{net}.{k}"
+    assert torch.equal(a["norm"]["mean"], b["norm"]["mean"]) and a["lr"] == b["lr"]
+    moved = any(not torch.equal(w, v) for w, v in zip(a["actor"].values(), LearnerCore(cfg, tmp_path / "x").ppo.state_dict()["actor"].values()))
+    assert moved  # the update changed the weights: the comparison is not of two untouched copies

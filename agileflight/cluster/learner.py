@@ -31,7 +31,6 @@ resumes from the latest one with its version, env steps, optimizer and normalize
 from __future__ import annotations
 
 import collections
-import dataclasses
 import math
 import statistics
 import time
@@ -46,32 +45,13 @@ import yaml
 
 from agileflight.cluster.wire import RolloutArrays, check_version
 from agileflight.config import to_dict
-from agileflight.envs.racing import RacingEnv
+from agileflight.envs.racing import RacingEnv, initial_action
 from agileflight.metrics_log import MetricsLog
 from agileflight.rl.checkpoint import CheckpointStore, load_checkpoint
 from agileflight.rl.ppo import PPO, Rollout
 from agileflight.training.config import TrainConfig
-from agileflight.training.rollout import EpisodeStats
-
-
-def hover_action(cfg: TrainConfig) -> torch.Tensor:
-    """The actor's initial mean: hover thrust of the nominal model, zero body rates."""
-    from agileflight.sim.model import Randomization
-    from agileflight.sim.simulator import Simulator
-
-    sim_cfg = dataclasses.replace(cfg.env.sim, compile=False, randomization=Randomization())
-    sim = Simulator(sim_cfg, 1, "cpu", seed=cfg.seed)
-    a = torch.zeros(RacingEnv.act_dim)
-    a[0] = float((2.0 * sim.params.hover_thrust() / sim.params.thrust_max - 1.0).mean())
-    return a
-
-
-def training_metric(ep: dict) -> float | None:
-    """The in-process trainer's "best" metric over a window of episodes (None: no episode)."""
-    if not ep["episodes"]:
-        return None
-    lap = ep["lap_time_mean"]
-    return ep["success_rate"] * (1.0 / lap if lap == lap else 0.0) + 1e-3 * ep["ep_gates"]
+from agileflight.training.rollout import EpisodeStats, training_score
+from agileflight.training.rundir import run_checkpoint
 
 
 def rollout_of(a: RolloutArrays) -> Rollout:
@@ -107,7 +87,7 @@ class LearnerCore:
         self.dir = Path(run_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.store = CheckpointStore(self.dir / "checkpoints", keep=cfg.keep_checkpoints)
-        self.ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, cfg.ppo, cfg.device, hover_action(cfg))
+        self.ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, cfg.ppo, cfg.device, initial_action(cfg.env))
         self.learner_life = uuid.uuid4().hex[:12]  # this process's id: rollouts acted by another's weights are dropped
         self.env_steps = 0
         self.iteration = 0
@@ -167,11 +147,9 @@ class LearnerCore:
         return self.ppo.policy_state()
 
     def checkpoint_payload(self) -> dict:
-        return {"ppo": self.ppo.state_dict(), "config": to_dict(self.cfg), "env_steps": self.env_steps,
-                "iteration": self.iteration, "wall_s": self.wall_before + (time.time() - self._t0),
-                "tasks": None, "torch_rng": torch.get_rng_state(), "env_rng": None,
-                "best_metric": None if self.best_metric == -math.inf else self.best_metric,
-                "kind": "agileflight-cluster"}
+        return run_checkpoint("agileflight-cluster", self.ppo, self.cfg, self.env_steps, self.iteration,
+                              self.wall_before + (time.time() - self._t0), torch_rng=torch.get_rng_state(),
+                              best_metric=None if self.best_metric == -math.inf else self.best_metric)
 
     def save(self) -> Path:
         t0 = time.perf_counter()
@@ -314,7 +292,7 @@ class LearnerCore:
         # the trainer's "best": a window of log_every_s of episodes
         if now - self._window_t >= self.cfg.log_every_s or self.finished:
             summary = self.window.summary()
-            metric = training_metric(summary)
+            metric = training_score(summary)
             if metric is not None and metric > self.best_metric:
                 self.best_metric = metric
                 self._best_pending = True

@@ -25,6 +25,7 @@ from agileflight.envs.observation import OBS_DIM, gate_corners, state_observatio
 from agileflight.envs.reward import TERMS, RewardConfig, StepOutcome, reward_terms
 from agileflight.envs.vision_reward import view_quality, vision_reward_terms
 from agileflight.render.gates import GateImageConfig, GateRenderer
+from agileflight.sim.model import QuadParams, Randomization, load_quad
 from agileflight.sim.simulator import SimConfig, Simulator
 from agileflight.tracks.batch import stack_tracks
 from agileflight.tracks.track import Track
@@ -32,6 +33,13 @@ from agileflight.tracks.track import Track
 CRASH_NONE, CRASH_GATE, CRASH_GROUND, CRASH_BOUNDS = 0, 1, 2, 3
 CRASH_NAMES = {CRASH_NONE: "", CRASH_GATE: "gate", CRASH_GROUND: "ground", CRASH_BOUNDS: "bounds"}
 OBSERVATIONS = ("state", "vision")
+
+
+def initial_action(cfg: "EnvConfig") -> torch.Tensor:
+    """The actor's initial mean: the nominal drone's hover command (no randomization), zero
+    body rates; without it every first flight climbs out of the arena."""
+    params = QuadParams.build(load_quad(cfg.sim.quad), 1, "cpu", Randomization())
+    return torch.tensor([float(params.hover_command()[0]), 0.0, 0.0, 0.0])
 
 
 @dataclass
@@ -97,7 +105,7 @@ class RacingEnv:
         self.ep_laps = torch.zeros(n, dtype=torch.long, device=dev)
         self.ep_best_lap = torch.full((n,), float("inf"), **f32)
         self.ep_terms = {k: torch.zeros(n, **f32) for k in TERMS}
-        self.hover_action = (2.0 * self.sim.params.hover_thrust() / self.sim.params.thrust_max - 1.0).to(dev)
+        self.hover_action = self.sim.params.hover_command().to(dev)  # per slot (its drone's randomized mass)
         self.random_start = cfg.random_start_gate + cfg.random_start_pose
         self._obs = None
         self.renderer = GateRenderer(cfg.image, cfg.sim.gate) if cfg.observation == "vision" else None

@@ -161,6 +161,10 @@ class QuadParams:
         """[N] per-motor thrust that holds altitude."""
         return self.mass * 9.81 / 4.0
 
+    def hover_command(self) -> torch.Tensor:
+        """[N] the collective action in [-1, 1] (thrust_max at +1) that holds altitude."""
+        return 2.0 * self.hover_thrust() / self.thrust_max - 1.0
+
 
 def substeps_for(control_dt: float, max_substep: float) -> int:
     return max(1, math.ceil(control_dt / max_substep - 1e-9))

@@ -15,13 +15,13 @@ import torch
 import yaml
 
 from agileflight.config import to_dict
-from agileflight.envs.racing import RacingEnv
+from agileflight.envs.racing import RacingEnv, initial_action
 from agileflight.eval.evaluate import load_policy, make_ppo
 from agileflight.metrics_log import MetricsLog
 from agileflight.training.config import DistillConfig
 from agileflight.training.dagger import Replay, Samples, fly_mixture, imitation_loss, regress
 from agileflight.training.rollout import EpisodeStats
-from agileflight.training.rundir import start_run
+from agileflight.training.rundir import run_checkpoint, start_run
 from agileflight.training.tasks import make_taskset
 from agileflight.training.validate import ValidationSchedule
 
@@ -43,9 +43,7 @@ class Distiller:
 
         self.tasks = make_taskset(cfg, self.dir / "tasks.jsonl")  # reads num_envs, rollout_steps, env, tasks
         self.env = RacingEnv(cfg.env, self.tasks.initial_tracks(), cfg.device, seed=cfg.seed)
-        init_action = torch.zeros(4)
-        init_action[0] = float(self.env.hover_action.mean())
-        self.student = make_ppo(cfg.ppo, cfg.env, cfg.device, init_action)
+        self.student = make_ppo(cfg.ppo, cfg.env, cfg.device, initial_action(cfg.env))
         # the teacher's statistics, frozen: they cover the states flown, and a dataset whose
         # inputs keep their meaning across iterations is what the regression needs
         self.student.norm.load_state_dict(self.teacher.norm.state_dict())
@@ -56,9 +54,8 @@ class Distiller:
         self.validation = ValidationSchedule(cfg.validation, self.store, quiet)
 
     def checkpoint_payload(self) -> dict:
-        return {"ppo": self.student.state_dict(), "config": to_dict(self.cfg), "env_steps": self.env_steps,
-                "iteration": self.iteration, "wall_s": time.time() - self._t0, "teacher": self.cfg.teacher,
-                "tasks": self.tasks.state_dict(), "kind": "agileflight-distill"}
+        return run_checkpoint("agileflight-distill", self.student, self.cfg, self.env_steps, self.iteration,
+                              time.time() - self._t0, teacher=self.cfg.teacher, tasks=self.tasks.state_dict())
 
     def iterate(self, obs: torch.Tensor, stats: EpisodeStats) -> tuple[torch.Tensor, dict]:
         """One DAgger iteration from observation `obs`; returns the next observation and its record."""

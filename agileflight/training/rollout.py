@@ -8,6 +8,15 @@ from agileflight.envs.racing import RacingEnv
 from agileflight.rl.ppo import PPO, Rollout
 
 
+def training_score(ep: dict) -> float | None:
+    """What best.pt keeps, over a window of training episodes (EpisodeStats.summary()):
+    success rate x 1/mean lap, plus 1e-3 per gate so that runs without laps still rank."""
+    if not ep["episodes"]:
+        return None
+    lap = ep["lap_time_mean"]
+    return ep["success_rate"] * (1.0 / lap if lap == lap else 0.0) + 1e-3 * ep["ep_gates"]
+
+
 class EpisodeStats:
     """Aggregates finished episodes between two log lines."""
 

@@ -1,4 +1,4 @@
-"""The start of every run in one process: torch threads and seed, runs/<run>/ and its checkpoints."""
+"""The start of every run in one process (torch threads and seed, runs/<run>/ and its checkpoints) and what its checkpoints hold."""
 from __future__ import annotations
 
 import os
@@ -6,6 +6,7 @@ from pathlib import Path
 
 import torch
 
+from agileflight.config import to_dict
 from agileflight.rl.checkpoint import CheckpointStore, load_checkpoint
 
 
@@ -29,3 +30,11 @@ def start_run(cfg, runs_dir: str | Path, resume: bool = False,
         hint = "pass --resume, or choose another run name" if resumable else "choose another run name"
         raise FileExistsError(f"{run_dir} already holds a run: {hint}")
     return run_dir, store, None
+
+
+def run_checkpoint(kind: str, ppo, cfg, env_steps: int, iteration: int, wall_s: float, **extra) -> dict:
+    """A checkpoint of any run (trainer, distiller, cluster learner): what `agileflight eval`,
+    `train --init-from` and `export` read (ppo, config), the counters, and the writer's own
+    state in `extra` (task set, RNGs, env slots, ...); `kind` names the writer."""
+    return {"ppo": ppo.state_dict(), "config": to_dict(cfg), "env_steps": int(env_steps),
+            "iteration": int(iteration), "wall_s": float(wall_s), "kind": kind, **extra}

@@ -10,13 +10,13 @@ import torch
 import yaml
 
 from agileflight.config import to_dict
-from agileflight.envs.racing import RacingEnv
+from agileflight.envs.racing import RacingEnv, initial_action
 from agileflight.eval.evaluate import make_ppo
 from agileflight.metrics_log import MetricsLog
 from agileflight.rl.checkpoint import load_checkpoint
 from agileflight.training.config import TrainConfig
-from agileflight.training.rollout import EpisodeStats, collect
-from agileflight.training.rundir import start_run
+from agileflight.training.rollout import EpisodeStats, collect, training_score
+from agileflight.training.rundir import run_checkpoint, start_run
 from agileflight.training.tasks import make_taskset
 from agileflight.training.validate import ValidationSchedule
 
@@ -37,9 +37,7 @@ class Trainer:
 
         self.tasks = make_taskset(cfg, self.dir / "tasks.jsonl")
         self.env = RacingEnv(cfg.env, self.tasks.initial_tracks(), cfg.device, seed=cfg.seed)
-        init_action = torch.zeros(4)
-        init_action[0] = float(self.env.hover_action.mean())
-        self.ppo = make_ppo(cfg.ppo, cfg.env, cfg.device, init_action)
+        self.ppo = make_ppo(cfg.ppo, cfg.env, cfg.device, initial_action(cfg.env))
         self.env_steps = 0
         self.iteration = 0
         self.wall_before = 0.0
@@ -58,11 +56,10 @@ class Trainer:
 
     # ------------------------------------------------------------------ state
     def checkpoint_payload(self) -> dict:
-        return {"ppo": self.ppo.state_dict(), "config": to_dict(self.cfg), "env_steps": self.env_steps,
-                "iteration": self.iteration, "wall_s": self.wall_before + (time.time() - self._t0),
-                "tasks": self.tasks.state_dict(), "torch_rng": torch.get_rng_state(),
-                "env": self.env.state_dict(), "memory": self.memory, "best_val": self.validation.best,
-                "kind": "agileflight-train"}
+        return run_checkpoint("agileflight-train", self.ppo, self.cfg, self.env_steps, self.iteration,
+                              self.wall_before + (time.time() - self._t0), tasks=self.tasks.state_dict(),
+                              torch_rng=torch.get_rng_state(), env=self.env.state_dict(), memory=self.memory,
+                              best_val=self.validation.best)
 
     def _restore(self, ckpt: dict) -> None:
         self.ppo.load_state_dict(ckpt["ppo"])
@@ -131,12 +128,11 @@ class Trainer:
                     summary = record
                     if not self.quiet:
                         self._print(record)
-                    if ep["episodes"]:
-                        metric = ep["success_rate"] * (1.0 / ep["lap_time_mean"] if ep["lap_time_mean"] == ep["lap_time_mean"] else 0.0) + 1e-3 * ep["ep_gates"]
+                    metric = training_score(ep)
                     stats.clear()
                     last_log, steps_at_log, t_log = now, self.env_steps, now
                     t_collect = t_update = 0.0
-                    if ep["episodes"] and metric > self.best_metric:
+                    if metric is not None and metric > self.best_metric:
                         self.best_metric = metric
                         self._best_pending = True
                 if self.validation.due(self.iteration):
