@@ -59,3 +59,23 @@ def test_eval_reports_each_track_set(tmp_path):
                                                                   ("oval", 1)]
     for s, t in zip(r["sets"], r["tracks"]):
         assert s["s_pw"] == t["success_rate"] * t["score"]
+
+
+def test_recorded_trajectories_keep_each_runs_last_position_after_every_run_has_ended():
+    import numpy as np
+    import torch
+
+    from agileflight.envs.racing import EnvConfig
+    from agileflight.eval.evaluate import Policy, evaluate, make_ppo
+    from agileflight.rl.ppo import PPOConfig
+    from agileflight.tracks.library import resolve_tracks
+
+    ppo = make_ppo(PPOConfig(), EnvConfig(), init_action=torch.tensor([-1.0, 0, 0, 0]))  # no thrust: all fall
+    res = evaluate(Policy(ppo, EnvConfig(), 0, "falls"), resolve_tracks(["splits"]), runs=3, steps=400, record=True)
+    traj, crashed = res["_trajectories"], res["_crashed"]
+    assert crashed.all()
+    last = traj[-1]
+    assert np.all(last[:, 2] < 0.5)  # on the ground where they fell, not at the origin
+    assert np.all(np.linalg.norm(last[:, :2], axis=1) > 1.0)  # SplitS starts 6.6 m from the origin
+    moving = np.linalg.norm(np.diff(traj, axis=0), axis=2).sum(1)
+    assert (moving[-100:] == 0).all()  # the window's end: each run stays where it ended

@@ -124,6 +124,8 @@ def evaluate(
         if progress is not None:
             progress(t + 1, steps)
         if not bool(alive.any()):
+            if record:  # every run has ended: each keeps its last position to the window's end
+                traj[t + 2:] = traj[t + 1]
             break
 
     summaries, results = [], []
