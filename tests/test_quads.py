@@ -23,3 +23,13 @@ def test_kolibri_matches_the_published_file():
     assert torch.allclose(wrench, torch.tensor([0.220 * 9.81, 0.0, 0.0, 0.0]), atol=1e-6)
     assert torch.allclose(params.inertia[0], torch.tensor([1.42e-4, 1.65e-4, 2.13e-4]))
     assert 4 * q.thrust_max / (q.mass * 9.81) == pytest.approx(6.487, abs=1e-3)  # thrust-to-weight
+
+
+def test_the_6n_variant_differs_from_the_racing_quad_only_in_its_thrust_limit():
+    import dataclasses
+
+    from agileflight.sim.model import load_quad
+
+    base, capped = load_quad("uzh_racing"), load_quad("uzh_racing_6n")
+    assert capped.thrust_max == 6.0 and base.thrust_max == 8.5
+    assert dataclasses.replace(capped, name=base.name, thrust_max=base.thrust_max) == base
