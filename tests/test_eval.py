@@ -14,6 +14,9 @@ def test_s_pw_on_a_synthetic_set():
     assert a["fastest_lap_s"] == 4.0 and a["mean_lap_s"] == 4.5
     assert a["score"] == pytest.approx((1 / 5 + 1 / 4) / 2)
     assert b["success_rate"] == 0 and b["score"] == 0 and b["fastest_lap_s"] is None
+    c = track_summary("c", [RunResult(0, True, float("inf"), "gate"), RunResult(0, True, float("inf"), "ground"),
+                            RunResult(1, True, 4.0, "gate"), RunResult(1, False, 4.0)])
+    assert c["crashes"] == {"gate": 2, "ground": 1} and b["crashes"] == {}
     assert s_pw([a, b]) == pytest.approx((0.5 * 0.225 + 0) / 2)
     o = overall([a, b])
     assert o["success_rate"] == pytest.approx(2 / 8) and o["tracks_flown"] == 1

@@ -7,6 +7,7 @@ S_pw is the mean over tracks of (success rate) x (track score).
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,6 +42,8 @@ def track_summary(name: str, runs: list[RunResult]) -> dict:
         "std_lap_s": float(laps.std()) if len(ok) else None,
         "score": score,
         "mean_gates": float(np.mean([r.gates for r in runs])) if n else 0.0,
+        # what the crashed runs hit: gate (a frame), ground, bounds
+        "crashes": dict(sorted(Counter(r.crash_cause for r in runs if r.crashed).items())),
     }
 
 
