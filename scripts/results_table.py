@@ -87,6 +87,33 @@ def lap(x):
     return "-" if x is None else f"{x:.3f}"
 
 
+def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
+    """Per core track: the generalist zero-shot, fine-tuned and the specialist (each on that
+    track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
+    conv_path = ROOT / "docs" / "fine_tune_convergence.json"
+    conv = {r["track"]: r for r in json.loads(conv_path.read_text())} if conv_path.is_file() else {}
+    g = {t["name"]: t for t in results.get("generalist_state", {}).get("testset", {}).get("tracks", [])}
+    lines = ["| track | generalist zero-shot [s] | fine-tuned [s] | specialist [s] | fine-tune env-steps | "
+             "env-steps to reach the specialist: fine-tune / specialist |", "|---|---|---|---|---|---|"]
+    for track in CORE:
+        ft = results.get(f"ft_{track}", {}).get(track)
+        st = results.get(f"st_{track}", {}).get(track)
+        if ft is None or st is None:
+            continue
+        (f,), (s,) = ft["tracks"], st["tracks"]
+        c = conv.get(track)
+        if c is None:
+            reach = "-"
+        elif c["ft_env_steps"] is None:
+            reach = f"not within {c['ft_env_steps_total'] / 1e6:.1f}M / {c['st_env_steps'] / 1e6:.1f}M"
+        else:
+            reach = f"{c['ft_env_steps'] / 1e6:.1f}M / {c['st_env_steps'] / 1e6:.1f}M = {c['ft_percent_of_st']:.1f}%"
+        zero = g.get(track, {}).get("fastest_lap_s")
+        lines.append(f"| {track} | {lap(zero)} | {lap(f['fastest_lap_s'])} ({f['success_rate']:.0%}) | "
+                     f"{lap(s['fastest_lap_s'])} ({s['success_rate']:.0%}) | {ft.get('env_steps', 0) / 1e6:.1f}M | {reach} |")
+    return lines
+
+
 def main() -> int:
     evals = sorted(ROOT.glob("models/*/eval_*.json"))
     if not evals:
@@ -124,6 +151,14 @@ def main() -> int:
               "single-track policy trained on each (`models/st_<track>/`, evaluated on its own track); both 25 runs, "
               "seed 0. The paper's figures come from its own simulator, drone and layouts: only the gap compares.",
               "", *lap_gap(results)]
+    lines += ["", "## Fine-tuning the generalist on one track", "",
+              "The generalist (`models/generalist_state/`) trained on one core track with `--init-from` "
+              "(`configs/experiments/ft_<track>.yaml`: the specialist's setup, learning rate 2·10^-4, 2·10^7 env-steps; "
+              "the paper fine-tunes for 10^8). Fastest laps, 25 runs, seed 0 (success in brackets). The env-steps to reach "
+              "the specialist are read from the training episodes of both runs "
+              "(`python scripts/fine_tune_convergence.py --json docs/fine_tune_convergence.json`: success ≥ 95 % and a "
+              "lap within 2 % of the specialist's final training lap; the paper: 23.19 % on average).", "",
+              *fine_tuning(results)]
     lines += ["", "## Core tracks", "", "Core tracks (fastest lap over successful runs; mean ± std of each run's fastest lap):", "",
               "| model | track set | track | success | fastest lap [s] | mean lap [s] | ± std |", "|---|---|---|---|---|---|---|"]
     for model, tset, t in per_track:
