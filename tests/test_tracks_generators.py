@@ -11,7 +11,7 @@ from scipy.integrate import quad
 
 from agileflight.tracks import geometry
 from agileflight.tracks.generate import STREAM_TEST, STREAM_TRAIN, TrackGenerator, make_generator
-from agileflight.tracks.spline import (SplineGeneratorConfig, TrackGenerationError, arc_length_table,
+from agileflight.tracks.spline import (ACCEPTANCE, SplineGeneratorConfig, TrackGenerationError, arc_length_table,
                                        generate_spline_track, place_gates, refit, sample_control_points)
 from agileflight.tracks.track import Track
 from agileflight.tracks.uniform import UniformGeneratorConfig, generate_uniform_track
@@ -221,3 +221,17 @@ def test_frame_distance_geometry():
 
 def _wrap(a):
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+@pytest.mark.parametrize("check", ["spline curvature", "gates in padded bounds", "path clear of frames"])
+def test_a_skipped_check_lets_through_tracks_that_fail_it(check):
+    skipping = dataclasses.replace(CFG, skip_checks=(check,))
+    failing = 0
+    for seed in range(60):
+        t = generate_spline_track(skipping, np.random.default_rng(seed))
+        failing += not check_track(t, CFG.check_config(), only=[check])[0].ok
+        others = [r for r in check_track(t, CFG.check_config(), only=[c for c in ACCEPTANCE if c != check]) if not r.ok]
+        assert not others, (seed, others)  # every other check still holds
+    assert failing > 0
+    with pytest.raises(ValueError, match="skip_checks"):
+        SplineGeneratorConfig(skip_checks=("curvy",))

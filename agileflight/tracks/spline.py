@@ -54,6 +54,7 @@ class SplineGeneratorConfig:
     point_tries: int = 50               # draws per control point before the attempt fails
     arc_length_samples: int = 256       # trapezoid nodes of the arc-length integral
     spline_points: int = 256            # stored spline samples (equal arc length)
+    skip_checks: tuple[str, ...] = ()    # acceptance checks not applied (names from ACCEPTANCE)
 
     def __post_init__(self) -> None:
         require(len(self.bounds) == 6 and all(self.bounds[i] < self.bounds[i + 3] for i in range(3)),
@@ -70,6 +71,8 @@ class SplineGeneratorConfig:
         require(self.arc_length_samples >= 64 and self.spline_points >= 16, "arc_length_samples",
                 "need at least 64 quadrature nodes and 16 spline points")
         require(self.gate_size > 0, "gate_size", "must be > 0")
+        unknown = [c for c in self.skip_checks if c not in ACCEPTANCE]
+        require(not unknown, "skip_checks", f"unknown checks {unknown} (known: {', '.join(ACCEPTANCE)})")
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None, overrides: list[str] | None = None) -> "SplineGeneratorConfig":
@@ -174,16 +177,18 @@ def _gate_failure(pos: np.ndarray, yaw: np.ndarray, spline_length: float, cfg: S
     """GATE_CHECKS on the raw candidate, before it becomes a Track: most attempts end here,
     so this stays cheap. Rounding to the file's precision moves a gate by < 1e-6 m, inside
     the validator's tolerance, so a candidate passing here passes `check_track` too."""
-    if spline_length < len(pos) * cfg.gate_spacing_min:  # a chord is shorter than its arc
-        return "gate spacing"
-    if geometry.pairwise_min_distance(pos)[0] < cfg.gate_spacing_min:
-        return "gate spacing"
+    skip = cfg.skip_checks
+    if "gate spacing" not in skip:
+        if spline_length < len(pos) * cfg.gate_spacing_min:  # a chord is shorter than its arc
+            return "gate spacing"
+        if geometry.pairwise_min_distance(pos)[0] < cfg.gate_spacing_min:
+            return "gate spacing"
     b, p = np.asarray(cfg.bounds), cfg.boundary_padding
     xy = pos[:, :2]
-    if (xy < b[:2] + p).any() or (xy > b[3:5] - p).any():
+    if "gates in padded bounds" not in skip and ((xy < b[:2] + p).any() or (xy > b[3:5] - p).any()):
         return "gates in padded bounds"
     start = pos[0] - cfg.start_distance * geometry.yaw_direction(yaw[0])
-    if (start < b[:3]).any() or (start > b[3:]).any():
+    if "start in bounds" not in skip and ((start < b[:3]).any() or (start > b[3:]).any()):
         return "start in bounds"
     return None
 
@@ -209,7 +214,7 @@ def generate_spline_track(cfg: SplineGeneratorConfig, rng: np.random.Generator, 
         if failed is None:
             samples = spline_samples(spl, table, cfg.spline_points)
             track = build_track(pos, yaw, samples, cfg, name)
-            failed = first_failure(track, checks, SPLINE_CHECKS)
+            failed = first_failure(track, checks, [c for c in SPLINE_CHECKS if c not in cfg.skip_checks])
         if failed is None:
             track.meta = {"generator": "spline", "attempts": attempt, "smoothing": cfg.smoothing,
                           "degree": cfg.degree, "control_points": ctrl.tolist(),
