@@ -19,7 +19,7 @@ from typing import TextIO
 LOSSES = frozenset({"policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "value_mean", "return_mean"})
 EVAL_PREFIXES = ("val_", "eval_")
 # bookkeeping, not curves: the step itself, clocks, counters and the learner's life id
-NOT_SCALARS = frozenset({"env_steps", "time", "iteration", "version", "epoch"})
+NOT_SCALARS = frozenset({"env_steps", "time", "iteration", "version", "learner_life"})
 INSTALL_HINT = "pip install 'agileflight[tensorboard]'"
 
 

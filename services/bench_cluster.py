@@ -120,11 +120,11 @@ def _status(endpoint: str, run: str) -> dict | None:
 
 def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, iterations: int, warmup: int,
                     base: Path, timeout: float, learner_threads: int = 0, worker_nice: int = 5) -> dict:
-    from agileflight.training.config import load_train_config
+    from agileflight.cluster.run_config import load_cluster_run_config
 
     run = f"bench_w{workers}_lag{lag}_t{learner_threads}"
     over = [*overrides, f"run={run}", "checkpoint_every=1000000", f"cluster.max_policy_lag={lag}"]
-    cfg = load_train_config(config, over)
+    cfg = load_cluster_run_config(config, over)
     lt = learner_threads or cfg.cluster.local_learner_threads(cfg.threads, workers)  # 0: as `make up` does
     over.append(f"cluster.learner_threads={lt}")
     envs = max(1, cfg.num_envs // workers)
@@ -219,13 +219,13 @@ def codec_figures(config: str, overrides: list[str], workers: int) -> dict:
 
 
 def run(args) -> list[dict]:
-    from agileflight.training.config import load_train_config
+    from agileflight.cluster.run_config import load_cluster_run_config
 
     overrides = list(args.overrides) or list(DEFAULT_OVERRIDES)
     _OMP_POLICY[0] = args.omp_wait_policy
     # SIGTERM unwinds like Ctrl-C, so that the services a measurement started are stopped
     signal.signal(signal.SIGTERM, signal.default_int_handler)
-    cfg = load_train_config(args.config, overrides)
+    cfg = load_cluster_run_config(args.config, overrides)  # the cluster's reading: bad cluster.* overrides fail here
     keep = Path(args.keep) if args.keep else None
     tmp = tempfile.TemporaryDirectory(prefix="bench-cluster-") if keep is None else None
     base = keep or Path(tmp.name)

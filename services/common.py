@@ -182,19 +182,24 @@ class Declared:
 
     def __init__(self, session: zenoh.Session) -> None:
         self.session = session
-        self.items: list = []
+        self._items: list = []
 
     def add(self, item):
-        self.items.append(item)
+        self._items.append(item)
         return item
 
+    def undeclare(self, item) -> None:
+        """Undeclare one of them now (a publisher no longer needed); close() then skips it."""
+        self._items.remove(item)
+        item.undeclare()
+
     def close(self) -> None:
-        for item in reversed(self.items):
+        for item in reversed(self._items):
             try:
                 item.undeclare()
             except Exception as e:  # noqa: BLE001 - best effort at shutdown
                 log.debug("undeclare failed: %s", e)
-        self.items.clear()
+        self._items.clear()
         try:
             self.session.close()
         except Exception as e:  # noqa: BLE001
@@ -219,7 +224,7 @@ BLOCK = zenoh.CongestionControl.BLOCK
 
 
 def fetch_config(session: zenoh.Session, run: str, log: logging.Logger):
-    """The run's resolved TrainConfig, asked of its learner once; None when no learner answers
+    """The run's resolved ClusterRunConfig, asked of its learner once; None when no learner answers
     with a valid one (a bad reply is logged and skipped)."""
     from agileflight.cluster import wire
 
@@ -336,14 +341,14 @@ def add_service_arguments(p, config_help: str, fresh_help: str) -> None:
 
 
 def config_from_arguments(args, config: str | Path | None = None):
-    """The TrainConfig of `config` (default: --config) with the key=value overrides and --run;
-    None when there is no config file to read."""
-    from agileflight.training.config import load_train_config
+    """The ClusterRunConfig of `config` (default: --config) with the key=value overrides and
+    --run; None when there is no config file to read."""
+    from agileflight.cluster.run_config import load_cluster_run_config
 
     config = config or args.config
     if not config:
         return None
-    return load_train_config(config, list(args.overrides or []) + ([f"run={args.run}"] if args.run else []))
+    return load_cluster_run_config(config, list(args.overrides or []) + ([f"run={args.run}"] if args.run else []))
 
 
 def service_main(module: str, description: str, add_arguments, run, argv: list[str] | None = None,

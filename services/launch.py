@@ -80,13 +80,13 @@ def _running(run_dir: Path) -> dict[str, int]:
 
 def up(args) -> int:
     from agileflight.config import ConfigError
-    from agileflight.training.config import load_train_config
+    from agileflight.cluster.run_config import load_cluster_run_config
 
     overrides = list(args.overrides)
     if args.run:
         overrides.append(f"run={args.run}")
     try:
-        cfg = load_train_config(args.config, overrides)
+        cfg = load_cluster_run_config(args.config, overrides)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -38,7 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def load_config(args):
-    """The run's TrainConfig: --config (+ overrides), else the resolved config of runs/<run>/."""
+    """The run's ClusterRunConfig: --config (+ overrides), else the resolved config of runs/<run>/."""
     from agileflight.config import ConfigError
 
     saved = Path(args.runs_dir) / args.run / "config.yaml" if args.run else None

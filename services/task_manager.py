@@ -211,8 +211,7 @@ class TaskManagerLoop:
     def drop_publisher(self, worker: str) -> None:
         publisher = self.assign_publishers.pop(worker, None)
         if publisher is not None:
-            self.declared.items.remove(publisher)
-            publisher.undeclare()
+            self.declared.undeclare(publisher)
 
 
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:

@@ -8,8 +8,8 @@ import torch
 
 from agileflight.cluster import wire
 from agileflight.cluster.actor import COLLECT, TIMED_OUT, WAIT, ActorCore
+from agileflight.cluster.run_config import load_cluster_run_config
 from agileflight.tracks.library import load_library_track
-from agileflight.training.config import load_train_config
 
 from procs import CLUSTER_CONFIG
 
@@ -17,7 +17,7 @@ TIMEOUT_S = 10.0  # cluster_tiny.yaml's cluster.weights_timeout_s
 
 
 def config(*overrides):
-    return load_train_config(CLUSTER_CONFIG, list(overrides))
+    return load_cluster_run_config(CLUSTER_CONFIG, list(overrides))
 
 
 def weights(source: ActorCore, version: int, learner_life: str, done: bool = False) -> wire.WeightsMessage:

@@ -198,7 +198,7 @@ INJECT = textwrap.dedent("""
         "size": b"\\x00" * (3 << 20),
         "version": enc(rollout(v=version + 10 ** 6)),
         "stale": enc(rollout(v=0)),
-        "epoch": enc(rollout(), life="an-old-learner"),  # the drop kind of another learner life's samples
+        "other_life": enc(rollout(), life="an-old-learner"),  # the drop kind of another learner life's samples
     }
     for name, data in bad.items():
         s.put(k.rollouts("intruder"), data, congestion_control=BLOCK)
@@ -217,8 +217,8 @@ def test_bad_messages_are_dropped_and_counted(cluster):
     s = cluster.status()
     assert s is not None
     v0 = s["learner"]["version"]
-    # "epoch": the learner life's id, as learner_status/1 names it
-    r = subprocess.run([sys.executable, "-c", INJECT, cluster.endpoint, RUN, s["learner"]["epoch"], str(v0), "w0"],
+    life = s["learner"]["learner_life"]
+    r = subprocess.run([sys.executable, "-c", INJECT, cluster.endpoint, RUN, life, str(v0), "w0"],
                        cwd=ROOT, env=child_env(), capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
 
@@ -226,7 +226,7 @@ def test_bad_messages_are_dropped_and_counted(cluster):
         L, T = s["learner"] or {}, s["task_manager"] or {}
         inv = L.get("invalid", {})
         ok = all(inv.get(k, 0) >= 1 for k in ("garbage", "schema", "shape", "dtype", "nonfinite", "size", "version"))
-        ok = ok and L.get("dropped", {}).get("stale", 0) >= 1 and L.get("dropped", {}).get("epoch", 0) >= 1
+        ok = ok and L.get("dropped", {}).get("stale", 0) >= 1 and L.get("dropped", {}).get("other_life", 0) >= 1
         ok = ok and sum(T.get("invalid", {}).values()) >= 2  # garbage returns, bad hello
         ok = ok and sum(w["dropped"] for w in s["workers"]) >= 3  # garbage weights (both), garbage assignment
         return ok
@@ -305,5 +305,5 @@ def test_learner_restart_resumes_version_steps_optimizer_normalizer(cluster):
     assert all(w["accepted"] >= 1 for w in s["workers"] if w["alive"])
     # the new learner's first update continued the checkpoint's version and env-step count
     lines = [json.loads(x) for x in (cluster.run_dir / "metrics.jsonl").read_text().splitlines()]
-    first = next(x for x in lines if x["epoch"] == L["epoch"])  # the new learner life's lines
+    first = next(x for x in lines if x["learner_life"] == L["learner_life"])  # the new learner life's lines
     assert first["version"] == version + 1 and first["env_steps"] > steps

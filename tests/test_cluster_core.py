@@ -14,7 +14,7 @@ from agileflight.cluster.actor import ActorCore
 from agileflight.cluster.learner import LearnerCore
 from agileflight.cluster.task_manager import TaskManagerCore
 from agileflight.rl.ppo import Rollout
-from agileflight.training.config import load_train_config
+from agileflight.cluster.run_config import load_cluster_run_config
 
 from procs import CLUSTER_CONFIG as CONFIG
 
@@ -22,7 +22,7 @@ T = 20
 
 
 def config(*overrides):
-    return load_train_config(CONFIG, list(overrides))
+    return load_cluster_run_config(CONFIG, list(overrides))
 
 
 def rollout_msg(worker, version, learner_life, n=4, slots=None):
@@ -61,7 +61,7 @@ def test_learner_sync_batch_waits_for_every_live_producer(tmp_path):
 def test_learner_drops_other_learner_lives_and_rejects_future_versions(tmp_path):
     core = LearnerCore(config(), tmp_path)
     core.set_live({"a"})
-    assert core.offer(rollout_msg("a", 0, "previous-learner")) == "epoch"  # the drop kind of another learner life
+    assert core.offer(rollout_msg("a", 0, "previous-learner")) == "other_life"  # the drop kind of another learner life
     with pytest.raises(M.MessageError) as e:
         core.offer(rollout_msg("a", 5, core.learner_life))
     assert e.value.kind == "version"
@@ -181,6 +181,27 @@ def test_task_manager_state_survives_a_restart(tmp_path):
     assert again.unowned() == a.slots
     tm.close()
     again.close()
+
+
+@pytest.mark.parametrize("overrides", [
+    ("tasks.switching.seed=7",),  # generated tracks: the switching rule's seed
+    ("tasks.generator=''", "tasks.tracks=[splits]", "tasks.switching.seed=7"),  # fixed tracks: seed 0
+])
+def test_cluster_task_set_draws_its_switches_as_make_taskset_does(overrides):
+    import dataclasses
+
+    from agileflight.cluster.task_manager import make_cluster_taskset
+    from agileflight.training.tasks import make_taskset
+
+    cfg = config(*overrides)
+    tasks = make_cluster_taskset(cfg, None)
+    base = make_taskset(dataclasses.replace(cfg, num_envs=1), None)
+    try:
+        assert tasks.capacity == 0 and type(tasks.source) is type(base.source)
+        assert tasks.state_dict()["rng"] == base.state_dict()["rng"]
+    finally:
+        tasks.close()
+        base.close()
 
 
 # ------------------------------------------------------------------------------ worker

@@ -10,7 +10,7 @@ import torch
 from agileflight.cluster import wire
 from agileflight.cluster.learner import LearnerCore
 from agileflight.rl.ppo import Rollout
-from agileflight.training.config import load_train_config
+from agileflight.cluster.run_config import load_cluster_run_config
 
 from procs import CLUSTER_CONFIG
 
@@ -18,7 +18,7 @@ T, N = 20, 4  # cluster_tiny.yaml's rollout_steps; slots of one rollout
 
 
 def config(*overrides):
-    return load_train_config(CLUSTER_CONFIG, list(overrides))
+    return load_cluster_run_config(CLUSTER_CONFIG, list(overrides))
 
 
 def rollout_msg(worker: str, seq: int, version: int, learner_life: str) -> wire.RolloutMessage:

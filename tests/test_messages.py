@@ -11,7 +11,9 @@ import pytest
 import torch
 
 from agileflight.cluster import wire as M
+from agileflight.cluster.config import ClusterConfig
 from agileflight.cluster.learner import rollout_of
+from agileflight.cluster.run_config import ClusterRunConfig
 from agileflight.rl.ppo import PPO, PPOConfig, Rollout
 from agileflight.rl.networks import NetworkConfig
 from agileflight.tracks.library import load_library_track
@@ -39,7 +41,7 @@ def episodes():
 
 def rollout_bytes(**kw) -> bytes:
     r = kw.pop("rollout", None) or make_rollout()
-    args = dict(worker="worker-a", seq=3, epoch="e1", slots=[4, 5, 6], task_ids=[10, 11, 12],
+    args = dict(worker="worker-a", seq=3, learner_life="e1", slots=[4, 5, 6], task_ids=[10, 11, 12],
                 episodes=episodes(), timing={"collect_s": 0.5})
     args.update(kw)
     return M.encode_rollout(r, **args)
@@ -69,7 +71,7 @@ def rejects(kind: str, data: bytes, decode=M.decode_rollout, **kw) -> str:
 def test_rollout_round_trip():
     r = make_rollout()
     msg = M.decode_rollout(rollout_bytes(rollout=r), M.Limits(steps=T))
-    assert (msg.worker, msg.seq, msg.version, msg.epoch) == ("worker-a", 3, 7, "e1")
+    assert (msg.worker, msg.seq, msg.version, msg.learner_life) == ("worker-a", 3, 7, "e1")
     # numpy arrays on the wire; the learner's Rollout of them equals the one sent
     assert isinstance(msg.rollout, M.RolloutArrays) and isinstance(msg.rollout.obs, np.ndarray)
     got = rollout_of(msg.rollout)
@@ -93,10 +95,10 @@ def test_weights_round_trip_loads_into_an_actor():
     src, dst = PPO(D, A, cfg), PPO(D, A, cfg)
     src.norm.update(torch.randn(50, D) * 3 + 1)
     src.version = 12
-    data = M.encode_weights(src.policy_state(), "epoch-x", done=False)
+    data = M.encode_weights(src.policy_state(), "life-x", done=False)
     template = {k: tuple(v.shape) for k, v in dst.actor.state_dict().items()}
     w = M.decode_weights(data, template)
-    assert (w.version, w.epoch, w.done) == (12, "epoch-x", False)
+    assert (w.version, w.learner_life, w.done) == (12, "life-x", False)
     dst.load_policy_state(w.state)
     obs = torch.randn(4, D)
     assert torch.allclose(src.act(obs, deterministic=True)[0], dst.act(obs, deterministic=True)[0])
@@ -113,8 +115,13 @@ def test_assign_returns_hello_config_status_checkpoint_round_trip():
     assert M.decode_hello(M.encode_hello("w1", 64)) == ("w1", 64)
     from agileflight.config import to_dict
 
-    run, cfg, epoch = M.decode_config(M.encode_config("r", to_dict(TrainConfig(num_envs=16)), "e"))
-    assert run == "r" and cfg.num_envs == 16 and epoch == "e"
+    sent = ClusterRunConfig(num_envs=16, cluster=ClusterConfig(max_policy_lag=2))
+    run, cfg, learner_life = M.decode_config(M.encode_config("r", to_dict(sent), "e"))
+    assert run == "r" and learner_life == "e"
+    assert isinstance(cfg, ClusterRunConfig) and cfg == sent and cfg.cluster.max_policy_lag == 2
+    # a train config without the section is a cluster run with the defaults
+    _, cfg, _ = M.decode_config(M.encode_config("r", to_dict(TrainConfig(num_envs=16)), "e"))
+    assert cfg.num_envs == 16 and cfg.cluster == ClusterConfig()
     st = M.decode_status(M.encode_status("learner_status/1", {"v": np.int64(3), "x": float("nan"), "l": (1, 2)}),
                          "learner_status/1")
     assert st == {"v": 3, "x": None, "l": [1, 2]}
@@ -148,6 +155,8 @@ def test_wrong_schema_fields_rejected():
     rejects("field", mutate(rollout_bytes(), lambda m: m.update(obs=[1.0, 2.0])))
     rejects("field", mutate(rollout_bytes(), lambda m: m.update(worker="a/b*")))  # not a key-safe name
     rejects("field", mutate(rollout_bytes(), lambda m: m["episodes"].pop("ep_laps")))
+    # the learner life's field is `learner_life`; the name it once had, `epoch`, is an unknown field
+    rejects("field", mutate(rollout_bytes(), lambda m: m.update(epoch=m.pop("learner_life"))))
 
 
 def test_wrong_dtypes_and_shapes_rejected():
@@ -198,10 +207,10 @@ def test_versions():
 
 def test_taken_round_trip_and_rejects():
     assert M.decode_taken(M.encode_taken("e", 3, {"w-1": 4, "w-2": 0})) == ("e", 3, {"w-1": 4, "w-2": 0})
-    for bad, kind in ((M.pack("taken/1", {"epoch": "e", "version": 1, "taken": {"w 1": 2}}), "field"),
-                      (M.pack("taken/1", {"epoch": "e", "version": 1, "taken": {"w": -2}}), "range"),
-                      (M.pack("taken/1", {"epoch": "e", "version": 1, "taken": [1]}), "field"),
-                      (M.pack("taken/1", {"epoch": "e", "taken": {}}), "field")):
+    for bad, kind in ((M.pack("taken/1", {"learner_life": "e", "version": 1, "taken": {"w 1": 2}}), "field"),
+                      (M.pack("taken/1", {"learner_life": "e", "version": 1, "taken": {"w": -2}}), "range"),
+                      (M.pack("taken/1", {"learner_life": "e", "version": 1, "taken": [1]}), "field"),
+                      (M.pack("taken/1", {"learner_life": "e", "taken": {}}), "field")):
         with pytest.raises(M.MessageError) as e:
             M.decode_taken(bad)
         assert e.value.kind == kind, bad
@@ -240,6 +249,8 @@ def test_bad_weights_assign_returns_hello_rejected():
     rejects("range", M.encode_hello("w1", 0), M.decode_hello)
     rejects("field", M.encode_config("r", {"num_envs": "many"}, "e"), M.decode_config)
     rejects("field", M.encode_config("r", {"no_such_key": 1}, "e"), M.decode_config)
+    rejects("field", M.encode_config("r", {"cluster": {"no_such_key": 1}}, "e"), M.decode_config)
+    rejects("field", M.encode_config("r", {"cluster": {"lease_ms": 10}}, "e"), M.decode_config)
 
 
 def test_drop_counter_counts_and_rate_limits(caplog):

@@ -10,12 +10,12 @@ from agileflight.metrics_log import MetricsLog, scalar_name
 RECORDS = [
     {"iteration": 1, "env_steps": 1000, "time": 1.7e9, "ep_return": -2.5, "ep_gates": 0.5, "success_rate": 0.0,
      "lap_time_best": float("nan"), "policy_loss": 0.1, "value_loss": 2.0, "approx_kl": 0.01, "lr": 3e-4,
-     "env_steps_per_s": 5e4, "reward_progress": 0.3, "p_switch_mean": 0.1, "lag_mean": 0.5, "epoch": "abc",
+     "env_steps_per_s": 5e4, "reward_progress": 0.3, "p_switch_mean": 0.1, "lag_mean": 0.5, "learner_life": "abc",
      "version": 1},
     {"iteration": 2, "env_steps": 2000, "time": 1.7e9 + 10, "ep_return": 1.5, "ep_gates": 2.0, "success_rate": 0.25,
      "lap_time_best": 7.5, "policy_loss": 0.05, "value_loss": 1.0, "approx_kl": 0.02, "lr": 2e-4,
      "env_steps_per_s": 6e4, "reward_progress": 0.6, "p_switch_mean": 0.2, "lag_mean": None, "val_score": 0.12,
-     "eval_s_pw": 0.2, "epoch": "abc", "version": 2},
+     "eval_s_pw": 0.2, "learner_life": "abc", "version": 2},
 ]
 
 
@@ -24,7 +24,7 @@ def test_tag_names():
     assert scalar_name("reward_gate_pass") == "charts/reward_gate_pass"
     assert scalar_name("clip_frac") == "losses/clip_frac"
     assert scalar_name("val_in_s_pw") == "eval/val_in_s_pw" and scalar_name("eval_s_pw") == "eval/eval_s_pw"
-    assert scalar_name("env_steps") is None and scalar_name("epoch") is None
+    assert scalar_name("env_steps") is None and scalar_name("learner_life") is None
 
 
 def test_jsonl_is_one_flushed_line_per_record(tmp_path):
@@ -69,7 +69,7 @@ def test_tensorboard_scalars(tmp_path):
                 "charts/env_steps_per_s", "charts/reward_progress", "charts/p_switch_mean", "charts/lag_mean",
                 "losses/policy_loss", "losses/value_loss", "losses/approx_kl", "eval/val_score", "eval/eval_s_pw"):
         assert tag in tags, tag
-    assert not {"charts/env_steps", "charts/epoch", "charts/time", "charts/iteration"} & tags
+    assert not {"charts/env_steps", "charts/learner_life", "charts/time", "charts/iteration"} & tags
     ret = ea.Scalars("charts/ep_return")
     assert [(e.step, e.value) for e in ret] == [(1000, -2.5), (2000, 1.5)]
     assert [e.step for e in ea.Scalars("charts/lap_time_best")] == [2000]  # NaN left out

@@ -199,8 +199,8 @@ def test_usrpwd_refuses_a_wrong_password_and_no_user(procs, tmp_path):
 
 
 # ------------------------------------------------------------------------------ ACL
-def forged_rollout(worker: str, version: int, epoch: str) -> bytes:
-    """A rollout/1 the learner would accept (the run's shapes, its epoch and version)."""
+def forged_rollout(worker: str, version: int, learner_life: str) -> bytes:
+    """A rollout/1 the learner would accept (the run's shapes, its learner life and version)."""
     import torch
 
     from agileflight.cluster import wire as M
@@ -211,7 +211,7 @@ def forged_rollout(worker: str, version: int, epoch: str) -> bytes:
     r = Rollout(torch.zeros(T, N, D), torch.zeros(T, N, A), torch.zeros(T, N), torch.zeros(T, N), z, z.clone(),
                 torch.zeros(N, D), torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long),
                 torch.zeros(0, D), version)
-    return M.encode_rollout(r, worker, 0, epoch, [0, 1], [0, 0])
+    return M.encode_rollout(r, worker, 0, learner_life, [0, 1], [0, 0])
 
 
 def put_as(endpoint: str, zenoh_config: str, puts: list[tuple[str, bytes]]) -> None:
@@ -260,7 +260,8 @@ def test_acl_lets_each_role_put_only_its_own_keys(procs, tmp_path):
     garbage0 = T0.get("invalid", {}).get("garbage", 0)
     dropped0 = next(w["dropped"] for w in s["workers"] if w["id"] == "w0")
     # the status user: a valid rollout, returns, weights, tracks, taken: all refused
-    put_as(endpoint, cfg["status"], [(k.rollouts("by-status"), forged_rollout("by-status", L0["version"], L0["epoch"])),
+    life = L0["learner_life"]
+    put_as(endpoint, cfg["status"], [(k.rollouts("by-status"), forged_rollout("by-status", L0["version"], life)),
                                      (k.returns("by-status"), b"garbage returns"),
                                      (k.weights, b"garbage weights"), (k.assign("w0"), b"garbage tracks"),
                                      (k.taken, b"garbage taken")])
@@ -269,7 +270,7 @@ def test_acl_lets_each_role_put_only_its_own_keys(procs, tmp_path):
     # the worker user: weights, tracks and taken refused; a rollout and returns (its own keys) arrive
     put_as(endpoint, cfg["worker"], [(k.weights, b"garbage weights"), (k.assign("w0"), b"garbage tracks"),
                                      (k.taken, b"garbage taken"),
-                                     (k.rollouts("by-worker"), forged_rollout("by-worker", L0["version"], L0["epoch"])),
+                                     (k.rollouts("by-worker"), forged_rollout("by-worker", L0["version"], life)),
                                      (k.returns("by-worker"), b"garbage returns")])
     # the learner user may put `taken`: w0 counts this garbage one, as it would count any that got through
     put_as(endpoint, cfg["learner"], [(k.taken, b"garbage taken")])

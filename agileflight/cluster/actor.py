@@ -37,10 +37,10 @@ from typing import Any
 import numpy as np
 import torch
 
+from agileflight.cluster.run_config import ClusterRunConfig
 from agileflight.envs.racing import RacingEnv
 from agileflight.rl.ppo import PPO, Rollout
 from agileflight.tracks.track import Track
-from agileflight.training.config import TrainConfig
 from agileflight.training.rollout import EpisodeStats, collect
 
 
@@ -79,7 +79,7 @@ class WeightsChoice:
 
 @dataclass
 class ActorCore:
-    cfg: TrainConfig
+    cfg: ClusterRunConfig
     num_slots: int
     seed: int = 0
     device: str = "cpu"

@@ -1,9 +1,14 @@
-"""How a training run is spread over processes: the `cluster:` section of a train config.
+"""How a training run is spread over processes: the `cluster:` section of a run's YAML.
 
-The computation is the in-process trainer's (`agileflight/train.py`); this section only says
-where the processes meet (the router endpoint), how the slots are split over workers, how
-stale a sample may be (`max_policy_lag`), and the timings and limits of the services.
-Every field has a default, so any train config runs as a cluster unchanged.
+The computation is the in-process trainer's (agileflight/training/trainer.py); this section
+only says where the processes meet (the router endpoint), how the slots are split over
+workers, how stale a sample may be (`max_policy_lag`), and the timings and limits of the
+services. Every field has a default, so any train config runs as a cluster unchanged. The
+cluster's config is `ClusterRunConfig` (agileflight/cluster/run_config.py: a TrainConfig plus
+this section); `agileflight train` ignores the section.
+
+This module imports neither torch nor the training configs: services take `DEFAULT_ROUTER`
+from it at import, before they set OpenMP's environment (services/common.py, passive_openmp).
 """
 from __future__ import annotations
 

@@ -3,7 +3,7 @@
 `LearnerCore` is the learner service without the network. Rollouts come in (`offer`), each
 with the worker that sent it, the policy version that acted and the learner life whose
 weights it used (`learner_life`: a fresh id per learner process, so that a restarted learner
-knows the samples acted by its predecessor's weights; `epoch` on the wire, not a PPO epoch).
+knows the samples acted by its predecessor's weights).
 A sample older than `cluster.max_policy_lag` versions, or from a previous learner life, is
 dropped and counted; the accepted ones wait in the batch.
 
@@ -43,13 +43,13 @@ import numpy as np
 import torch
 import yaml
 
+from agileflight.cluster.run_config import ClusterRunConfig
 from agileflight.cluster.wire import RolloutArrays, check_version
 from agileflight.config import to_dict
 from agileflight.envs.racing import RacingEnv, initial_action
 from agileflight.metrics_log import MetricsLog
 from agileflight.rl.checkpoint import CheckpointStore, load_checkpoint
 from agileflight.rl.ppo import PPO, Rollout
-from agileflight.training.config import TrainConfig
 from agileflight.training.rollout import EpisodeStats, training_score
 from agileflight.training.rundir import run_checkpoint
 
@@ -79,7 +79,7 @@ class StepResult:
 
 
 class LearnerCore:
-    def __init__(self, cfg: TrainConfig, run_dir: str | Path, resume: bool = True, log=print) -> None:
+    def __init__(self, cfg: ClusterRunConfig, run_dir: str | Path, resume: bool = True, log=print) -> None:
         self.cfg = cfg
         self.cluster_cfg = cfg.cluster
         self.log = log
@@ -119,7 +119,7 @@ class LearnerCore:
         self.producers: set[str] = set()  # workers that delivered in this life
         # counters
         self.lag_hist: collections.Counter = collections.Counter()
-        self.dropped: collections.Counter = collections.Counter()  # stale, epoch (another learner life), done
+        self.dropped: collections.Counter = collections.Counter()  # stale, other_life, done
         self.rollouts_in = 0
         self.window = EpisodeStats()  # episodes since the last metric window (for "best")
         self._window_t = time.time()
@@ -179,8 +179,8 @@ class LearnerCore:
     # ------------------------------------------------------------------ intake
     def offer(self, msg) -> str:
         """Take a decoded rollout (wire.RolloutMessage): 'accepted', or why it was dropped
-        ('stale': older than max_policy_lag, 'epoch': acted by the weights of another learner
-        life, 'done': training is finished). A version from the future raises MessageError."""
+        ('stale': older than max_policy_lag, 'other_life': acted by the weights of another
+        learner life, 'done': training is finished). A version from the future raises MessageError."""
         now = time.time()
         self.rollouts_in += 1
         seen = self.per_worker.setdefault(msg.worker, {"rollouts": 0, "accepted": 0, "last_seen": now, "timing": {}})
@@ -196,8 +196,8 @@ class LearnerCore:
             return "done"
         if msg.learner_life != self.learner_life:
             self._producing(msg.worker)
-            self.dropped["epoch"] += 1
-            return "epoch"
+            self.dropped["other_life"] += 1
+            return "other_life"
         lag = check_version(msg.version, self.version)
         self._producing(msg.worker)
         if lag > self.cluster_cfg.max_policy_lag:
@@ -279,8 +279,7 @@ class LearnerCore:
             ep.success += e["ep_success"].tolist()
             ep.best += e["lap_times"].tolist()
         self.last_episodes = ep.summary()
-        # "epoch": the learner life (its name in metrics.jsonl, as on the wire)
-        record = {"iteration": self.iteration, "version": self.version, "epoch": self.learner_life,
+        record = {"iteration": self.iteration, "version": self.version, "learner_life": self.learner_life,
                   "env_steps": self.env_steps,
                   "time": now, "wall_s": round(self.wall_before + now - self._t0, 3),
                   "env_steps_per_s": n / max(now - prev_t, 1e-9), "batch_steps": n, "rollouts": len(items),
@@ -340,8 +339,9 @@ class LearnerCore:
         now = time.time()
         lat = sorted(self.latency)
         last = self.last_update
-        return {  # "epoch": the learner life (its name in learner_status/1, as on the wire)
-            "run": self.cfg.run, "epoch": self.learner_life, "version": self.version, "iteration": self.iteration,
+        return {
+            "run": self.cfg.run, "learner_life": self.learner_life, "version": self.version,
+            "iteration": self.iteration,
             "env_steps": self.env_steps, "total_env_steps": self.cfg.total_env_steps,
             "env_steps_per_s": self.env_steps_per_s(), "finished": self.finished,
             "max_policy_lag": self.cluster_cfg.max_policy_lag, "resumed_from": self.resumed_from,

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agileflight.cluster.run_config import ClusterRunConfig
 from agileflight.curriculum.taskset import TaskSet
 from agileflight.training.config import TrainConfig
 from agileflight.training.tasks import make_taskset
@@ -38,11 +39,13 @@ STATE_FILE = "task_manager.json"
 
 
 def make_cluster_taskset(cfg: TrainConfig, log_path: Path | None) -> TaskSet:
-    """The run's task set (as `make_taskset` builds it) with no slot active yet."""
+    """The run's task set as `make_taskset` builds it (its track source, flatness rule and the
+    seed of its switch draws), with no slot active yet: slots come as workers join."""
     base = make_taskset(dataclasses.replace(cfg, num_envs=1), None)
-    tasks = TaskSet(0, base.rule_factory, base.source, log_path=log_path)
-    tasks.rng = base.rng
-    return tasks
+    # make_taskset's seeds: TaskSet.from_config draws with the switching rule's seed
+    # (generated tracks), TaskSet.fixed with 0 (fixed tracks never switch)
+    seed = cfg.tasks.switching.seed if cfg.tasks.generator else 0
+    return TaskSet(0, base.rule_factory, base.source, rng_seed=seed, log_path=log_path)
 
 
 @dataclasses.dataclass
@@ -57,7 +60,7 @@ class Push:
 
 
 class TaskManagerCore:
-    def __init__(self, cfg: TrainConfig, run_dir: str | Path, resume: bool = True, log=print) -> None:
+    def __init__(self, cfg: ClusterRunConfig, run_dir: str | Path, resume: bool = True, log=print) -> None:
         self.cfg = cfg
         self.cluster_cfg = cfg.cluster
         self.log = log

@@ -9,25 +9,20 @@ large), that indices are in range and that names are sane. Anything wrong raises
 message and count it in a `DropCounter`, which warns at most once per interval per kind:
 no message can crash a service or reach the optimizer.
 
-Versions: a rollout carries the policy version that acted and the id of the learner life
-(one per learner process) whose weights acted; `check_version` rejects a version from the
-future. How old a sample may be is the learner's decision (`agileflight.cluster.learner`).
-
-Learner life: the cores and the services call it `learner_life`. On the wire, in this
-module's API (the encoders' `epoch` argument, the decoded messages' `epoch` attribute, the
-decoders' tuples) and in the drop kind "epoch" (a sample acted by another learner life's
-weights) it keeps its first name, `epoch`, so that messages and status stay as they were.
-It is not a PPO epoch (a pass over the minibatches of an update).
+Versions: a rollout carries the policy version that acted and the learner life whose weights
+acted (`learner_life`: the id of one learner process, drawn at its start); `check_version`
+rejects a version from the future. How old a sample may be is the learner's decision
+(`agileflight.cluster.learner`).
 
 | schema            | from -> to                      | what |
 |-------------------|---------------------------------|------|
 | rollout/1         | worker -> learner               | one rollout of all the worker's slots |
 | returns/1         | worker -> task manager          | per-slot cumulative rollout reward, episode counts |
-| weights/1         | learner -> workers              | actor weights, normalizer, version, learner life (`epoch`) |
+| weights/1         | learner -> workers              | actor weights, normalizer, version, learner life |
 | taken/1           | learner -> workers              | each worker's last rollout the next update uses (or dropped) |
 | assign/1          | task manager -> worker          | tracks (and task ids) for some or all of its slots |
 | hello/1           | worker -> task manager (query)  | "I am W and have n slots" |
-| config/1          | learner -> worker (reply)       | the run's resolved train config |
+| config/1          | learner -> worker (reply)       | the run's resolved config (ClusterRunConfig) |
 | learner_status/1, tm_status/1 | services -> `agileflight status` | plain maps |
 | checkpoint/1      | learner -> `agileflight pull`   | a checkpoint file's bytes |
 | error/1           | any queryable                   | why a query was not answered |
@@ -62,9 +57,9 @@ __all__ = [
 log = logging.getLogger("agileflight.cluster.wire")
 
 # Why a message was dropped (the counters in `agileflight status`).
-# "epoch": acted by the weights of another learner life (see "Learner life" above).
+# "other_life": acted by the weights of another learner life (a previous learner process).
 KINDS = ("size", "garbage", "schema", "field", "dtype", "shape", "nonfinite", "range",
-         "version", "stale", "epoch", "owner")
+         "version", "stale", "other_life", "owner")
 
 SCHEMAS = ("rollout/1", "returns/1", "weights/1", "taken/1", "assign/1", "hello/1", "config/1",
            "learner_status/1", "tm_status/1", "checkpoint/1", "error/1")
@@ -277,7 +272,7 @@ class RolloutMessage:
     worker: str
     seq: int
     version: int
-    epoch: str  # the learner life whose weights acted (its wire name)
+    learner_life: str  # the learner life whose weights acted
     sent_at: float
     slots: np.ndarray  # [N] global slot numbers (task manager's)
     task_ids: np.ndarray  # [N]
@@ -285,11 +280,6 @@ class RolloutMessage:
     episodes: dict  # ep_return, ep_gates, ep_laps, ep_crashed, ep_success [E], lap_times [L]
     timing: dict  # the worker's seconds per phase of its last loop
     size: int = 0  # bytes on the wire
-
-    @property
-    def learner_life(self) -> str:
-        """The learner life whose weights acted (`epoch` on the wire)."""
-        return self.epoch
 
 
 def episodes_to_arrays(returns, gates, laps, crashed, success, lap_times) -> dict:
@@ -299,14 +289,14 @@ def episodes_to_arrays(returns, gates, laps, crashed, success, lap_times) -> dic
             "ep_success": np.asarray(success, np.bool_), "lap_times": np.asarray(lap_times, np.float32)}
 
 
-def encode_rollout(rollout, worker: str, seq: int, epoch: str, slots, task_ids,
+def encode_rollout(rollout, worker: str, seq: int, learner_life: str, slots, task_ids,
                    episodes: Mapping[str, Any] | None = None, timing: Mapping[str, float] | None = None,
                    sent_at: float | None = None) -> bytes:
     """`rollout`: anything with RolloutArrays' attributes (numpy arrays or torch tensors)."""
     r = rollout
     ep = dict(episodes or episodes_to_arrays([], [], [], [], [], []))
     return pack("rollout/1", {
-        "worker": worker, "seq": int(seq), "version": int(r.version), "epoch": epoch,
+        "worker": worker, "seq": int(seq), "version": int(r.version), "learner_life": learner_life,
         "sent_at": float(time.time() if sent_at is None else sent_at),
         "slots": _array(_np(slots).astype(np.int64)), "task_ids": _array(_np(task_ids).astype(np.int64)),
         "obs": _array(_np(r.obs)), "actions": _array(_np(r.actions)), "logp": _array(_np(r.logp)),
@@ -324,10 +314,10 @@ def decode_rollout(data: bytes, limits: Limits | None = None) -> RolloutMessage:
     m = unpack(data, "rollout/1", limits)
     arrays = ("slots", "task_ids", "obs", "actions", "logp", "rewards", "terminated", "truncated",
               "last_obs", "trunc_t", "trunc_n", "trunc_obs")
-    _fields(m, ("worker", "seq", "version", "epoch", "sent_at", "episodes", "timing") + arrays)
+    _fields(m, ("worker", "seq", "version", "learner_life", "sent_at", "episodes", "timing") + arrays)
     worker = check_name(m["worker"])
     seq, version = _int(m, "seq"), _int(m, "version")
-    epoch = _str(m, "epoch", 64)
+    learner_life = _str(m, "learner_life", 64)
     sent_at = _float(m, "sent_at", 0.0)
     big = limits.max_abs
     obs = _get_array(m, "obs", ("float32",), 3, max_abs=big)
@@ -375,7 +365,8 @@ def decode_rollout(data: bytes, limits: Limits | None = None) -> RolloutMessage:
     episodes = _decode_episodes(_map(m, "episodes"))
     timing = _decode_floats(_map(m, "timing"), "timing")
     roll = RolloutArrays(obs, act, logp, rew, term, trunc, last, tt, tn, to, version)
-    return RolloutMessage(worker, seq, version, epoch, sent_at, slots, task_ids, roll, episodes, timing, len(data))
+    return RolloutMessage(worker, seq, version, learner_life, sent_at, slots, task_ids, roll, episodes, timing,
+                          len(data))
 
 
 def _decode_episodes(ep: dict) -> dict:
@@ -447,22 +438,18 @@ def decode_returns(data: bytes, limits: Limits | None = None) -> ReturnsMessage:
 @dataclass
 class WeightsMessage:
     version: int
-    epoch: str  # the learner life that published them (its wire name)
+    learner_life: str  # the learner life that published them
     done: bool  # training finished: workers stop
     published_at: float
     state: dict  # PPO.policy_state(): {"actor": {name: tensor}, "norm": {...}, "version"}
     size: int = 0
 
-    @property
-    def learner_life(self) -> str:
-        """The learner life that published these weights (`epoch` on the wire)."""
-        return self.epoch
 
-
-def encode_weights(policy_state: Mapping, epoch: str, done: bool = False, published_at: float | None = None) -> bytes:
+def encode_weights(policy_state: Mapping, learner_life: str, done: bool = False,
+                   published_at: float | None = None) -> bytes:
     norm = policy_state["norm"]
     return pack("weights/1", {
-        "version": int(policy_state["version"]), "epoch": epoch, "done": bool(done),
+        "version": int(policy_state["version"]), "learner_life": learner_life, "done": bool(done),
         "published_at": float(time.time() if published_at is None else published_at),
         "actor": {k: _array(_np(v)) for k, v in policy_state["actor"].items()},
         "norm": {"mean": _array(_np(norm["mean"]).astype(np.float64)), "var": _array(_np(norm["var"]).astype(np.float64)),
@@ -477,9 +464,9 @@ def decode_weights(data: bytes, template: Mapping[str, tuple[int, ...]] | None =
 
     limits = limits or Limits()
     m = unpack(data, "weights/1", limits)
-    _fields(m, ("version", "epoch", "done", "published_at", "actor", "norm"))
+    _fields(m, ("version", "learner_life", "done", "published_at", "actor", "norm"))
     version = _int(m, "version")
-    epoch = _str(m, "epoch", 64)
+    learner_life = _str(m, "learner_life", 64)
     actor_in = _map(m, "actor")
     if template is not None and set(actor_in) != set(template):
         extra = sorted(set(map(str, actor_in)) ^ set(template))
@@ -507,23 +494,24 @@ def decode_weights(data: bytes, template: Mapping[str, tuple[int, ...]] | None =
     norm = {"mean": torch.from_numpy(mean), "var": torch.from_numpy(var),
             "count": _float(norm_in, "count", 0.0), "clip": _float(norm_in, "clip", 1e-6)}
     state = {"actor": actor, "norm": norm, "version": version}
-    return WeightsMessage(version, epoch, _bool(m, "done"), _float(m, "published_at", 0.0), state, len(data))
+    return WeightsMessage(version, learner_life, _bool(m, "done"), _float(m, "published_at", 0.0), state, len(data))
 
 
 # ------------------------------------------------------------------------------ taken
-def encode_taken(epoch: str, version: int, seqs: Mapping[str, int]) -> bytes:
-    """Put by the learner (life `epoch`) as the update of `version` starts: `seqs` is {worker:
-    seq of its last rollout processed}, the message's field `taken`. With max_policy_lag > 0
+def encode_taken(learner_life: str, version: int, seqs: Mapping[str, int]) -> bytes:
+    """Put by the learner (life `learner_life`) as the update of `version` starts: `seqs` is
+    {worker: seq of its last rollout processed}, the message's field `taken`. With max_policy_lag > 0
     a worker whose last rollout is taken collects the next one while the learner updates,
     instead of waiting for the new weights (agileflight.cluster.actor)."""
-    return pack("taken/1", {"epoch": epoch, "version": int(version), "taken": {str(k): int(v) for k, v in seqs.items()}})
+    return pack("taken/1", {"learner_life": learner_life, "version": int(version),
+                            "taken": {str(k): int(v) for k, v in seqs.items()}})
 
 
 def decode_taken(data: bytes, limits: Limits | None = None) -> tuple[str, int, dict[str, int]]:
-    """(epoch: the learner life, version of the update that starts, {worker: seq of its last rollout taken})."""
+    """(the learner life, version of the update that starts, {worker: seq of its last rollout taken})."""
     limits = limits or Limits()
     m = unpack(data, "taken/1", limits)
-    _fields(m, ("epoch", "version", "taken"))
+    _fields(m, ("learner_life", "version", "taken"))
     seqs_in = _map(m, "taken")
     if len(seqs_in) > limits.max_slots:
         raise MessageError("size", f"taken: {len(seqs_in)} workers")
@@ -531,7 +519,7 @@ def decode_taken(data: bytes, limits: Limits | None = None) -> tuple[str, int, d
     for k in seqs_in:
         check_name(k)
         seqs[k] = _int(seqs_in, k)
-    return _str(m, "epoch", 64), _int(m, "version"), seqs
+    return _str(m, "learner_life", 64), _int(m, "version"), seqs
 
 
 # ------------------------------------------------------------------------------ assign / hello
@@ -595,23 +583,23 @@ def decode_hello(data: bytes, limits: Limits | None = None) -> tuple[str, int]:
 
 
 # ------------------------------------------------------------------------------ config
-def encode_config(run: str, config: Mapping, epoch: str) -> bytes:
-    return pack("config/1", {"run": run, "config": dict(config), "epoch": epoch})
+def encode_config(run: str, config: Mapping, learner_life: str) -> bytes:
+    return pack("config/1", {"run": run, "config": dict(config), "learner_life": learner_life})
 
 
 def decode_config(data: bytes, limits: Limits | None = None):
-    """(run, TrainConfig, epoch: the learner life); a config that does not type-check is a bad message."""
+    """(run, ClusterRunConfig, the learner life); a config that does not type-check is a bad message."""
+    from agileflight.cluster.run_config import ClusterRunConfig
     from agileflight.config import ConfigError, from_dict
-    from agileflight.training.config import TrainConfig
 
     m = unpack(data, "config/1", limits)
-    _fields(m, ("run", "config", "epoch"))
+    _fields(m, ("run", "config", "learner_life"))
     run = check_name(m["run"], "run")
     try:
-        cfg = from_dict(TrainConfig, _map(m, "config"), "config")
+        cfg = from_dict(ClusterRunConfig, _map(m, "config"), "config")
     except ConfigError as e:
         raise MessageError("field", str(e)[:200]) from None
-    return run, cfg, _str(m, "epoch", 64)
+    return run, cfg, _str(m, "learner_life", 64)
 
 
 # ------------------------------------------------------------------------------ status, checkpoint, error

@@ -4,8 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from agileflight.cluster.config import ClusterConfig
-from agileflight.config import load, require
+from agileflight.config import ConfigError, apply_overrides, from_dict, load, load_config_data, require
 from agileflight.curriculum.eap import EaPConfig
 from agileflight.curriculum.flatness import SwitchingConfig
 from agileflight.envs.racing import EnvConfig
@@ -92,7 +91,6 @@ class TrainConfig:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     tasks: TasksConfig = field(default_factory=lambda: TasksConfig(tracks=["splits"]))
     validation: ValidationConfig = field(default_factory=ValidationConfig)
-    cluster: ClusterConfig = field(default_factory=ClusterConfig)  # services/: see agileflight/cluster/config.py
 
     def __post_init__(self) -> None:
         require(self.num_envs > 0, "num_envs", "must be positive")
@@ -109,7 +107,21 @@ def check_observation(env: EnvConfig, ppo: PPOConfig) -> None:
 
 
 def load_train_config(path: str | Path, overrides: list[str] | None = None) -> TrainConfig:
-    return load(TrainConfig, path, overrides)
+    """The TrainConfig of a YAML file (with `extends` and `key=value` overrides), read strictly.
+
+    A top-level `cluster:` section is accepted and ignored, unread and unchecked, and so are
+    `cluster.*` overrides: it belongs to the cluster, whose loader reads the same file
+    strictly (`agileflight.cluster.run_config.load_cluster_run_config`: a ClusterRunConfig is
+    this TrainConfig plus that section), so that one YAML serves both `agileflight train`
+    and `make up`.
+    """
+    data = load_config_data(path)
+    apply_overrides(data, overrides or [])
+    data.pop("cluster", None)
+    try:
+        return from_dict(TrainConfig, data)
+    except ConfigError as e:
+        raise ConfigError(f"{path}: {e}") from None
 
 
 @dataclass
