@@ -6,7 +6,7 @@ Keys (run R): subscribes `agileflight/R/rollouts/*` and the workers' liveliness
 `agileflight/R/alive/worker/*`; puts `agileflight/R/weights` after every update (and answers
 it as a queryable, for workers that join late) and, with max_policy_lag > 0,
 `agileflight/R/taken` as an update starts; answers `agileflight/R/learner/status`,
-`.../learner/config` and `.../learner/checkpoint?which=latest|best|<version>`. The batching,
+`.../learner/config` and `.../learner/checkpoint?which=latest|best|best_val|<version>`. The batching,
 the policy-lag filter, the update and the order of a step (`LearnerCore.step`: what the
 update takes, the update, the weights, the checkpoint) are `agileflight.cluster.learner.LearnerCore`'s;
 `LearnerLoop` only wires them to the network. Restarted on the same run directory it resumes from the
@@ -99,6 +99,8 @@ class LearnerLoop:
         self.keys = Keys(cfg.run)
         self.limits = wire.Limits(max_bytes=self.cluster_cfg.max_message_bytes, steps=cfg.rollout_steps)
         self.drops = wire.DropCounter("rollout", interval=self.cluster_cfg.warn_every_s, logger=log)
+        self.query_drops = wire.DropCounter("query", interval=self.cluster_cfg.warn_every_s, logger=log)
+        self.query_lock = threading.Lock()  # queries are answered on Zenoh's threads
         self.ident = default_id("learner")
         self.wake = threading.Event()  # set by every inbox put
         self.rollout_inbox = Inbox(0, self.wake, max_bytes=int(self.cluster_cfg.rollout_queue_mb * 1024 * 1024))
@@ -207,6 +209,7 @@ class LearnerLoop:
         core = self.core
         status = core.status()
         status["invalid"] = dict(self.drops.counts)
+        status["invalid_queries"] = dict(self.query_drops.counts)  # by kind: key (unknown), parameter
         status["dropped"] = {**status["dropped"], "queue_overflow": self.rollout_inbox.overflow}
         status["id"] = self.ident
         self.status_bytes = self.wire.encode_status("learner_status/1", status)
@@ -218,6 +221,10 @@ class LearnerLoop:
         data = self.weights_bytes
         if data is not None:
             q.reply(self.keys.weights, data)
+
+    def bad_query(self, kind: str, why: str) -> None:
+        with self.query_lock:
+            self.query_drops.drop(why, kind=kind)
 
     def on_learner_query(self, q: zenoh.Query) -> None:
         keys, wire = self.keys, self.wire
@@ -236,7 +243,11 @@ class LearnerLoop:
                 q.reply(keys.learner_checkpoint, _checkpoint_reply(self.core, self.checkpoint_index, which))
                 answered = True
             if not answered:
+                self.bad_query("key", f"unknown learner query {key!r} (status, config, checkpoint)")
                 q.reply_err(wire.encode_error(f"unknown learner query {key!r} (status, config, checkpoint)"))
+        except BadQuery as e:
+            self.bad_query("parameter", str(e))
+            q.reply_err(wire.encode_error(str(e)))
         except LookupError as e:
             q.reply_err(wire.encode_error(str(e)))
         except Exception as e:  # noqa: BLE001 - a query never takes the service down
@@ -245,6 +256,10 @@ class LearnerLoop:
                 q.reply_err(wire.encode_error(f"learner error: {e}"))
             except Exception:  # noqa: BLE001
                 pass
+
+
+class BadQuery(LookupError):
+    """A malformed query (a `which=` that is no version): answered with an error and counted."""
 
 
 def _checkpoint_reply(core, index: dict, which: str) -> bytes:
@@ -257,11 +272,23 @@ def _checkpoint_reply(core, index: dict, which: str) -> bytes:
         version, metric = index["best"], index["best_metric"]
         if version is None:
             raise LookupError("no best checkpoint yet (no finished episodes scored)")
+    elif which == "best_val":
+        path = core.checkpoint_path("best_val")
+        if not path.exists():
+            raise LookupError("no validated checkpoint yet (validation.every is 0, or no validation has run)")
+        best = core.validation.best
+        # the update count when it was flown; a restarted learner reads it from the file
+        version = core.validation.best_iteration
+        if version is None:
+            from agileflight.rl.checkpoint import load_checkpoint
+
+            version = int(load_checkpoint(path)["iteration"])
+        return wire.encode_checkpoint(version, asked, best, path.read_bytes())
     else:
         try:
             version = int(which)
         except ValueError:
-            raise LookupError(f"which={which!r}: expected latest, best or a version number") from None
+            raise BadQuery(f"which={which!r}: expected latest, best, best_val or a version number") from None
         metric = None
         if version == index["best"]:
             which, metric = "best", index["best_metric"]

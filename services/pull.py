@@ -21,6 +21,8 @@ def add_arguments(p) -> None:
     add_query_arguments(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--best", action="store_true", help="the best by the training metric")
+    g.add_argument("--best-val", action="store_true",
+                   help="the best on the validation set (with validation.every in the run's config)")
     g.add_argument("--version", type=int, help="the checkpoint of this policy version (one of the kept ones)")
     p.add_argument("--out", required=True, help="file to write")
 
@@ -28,7 +30,8 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from agileflight.cluster import wire
 
-    which = "best" if args.best else (str(args.version) if args.version is not None else "latest")
+    which = ("best" if args.best else "best_val" if args.best_val else
+             str(args.version) if args.version is not None else "latest")
     opened = open_run(args)
     if opened is None:
         return EXIT_NO_CLUSTER

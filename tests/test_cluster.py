@@ -108,6 +108,10 @@ def cluster(tmp_path_factory):
         time.sleep(1.0)
         c.learner()
         c.task_manager()
+        # every test finds a cluster that trains and has checkpointed, whichever runs first
+        index = c.run_dir / "checkpoints" / "index.json"
+        c.wait("a checkpoint after the first updates",
+               lambda: index.exists() and max(json.loads(index.read_text())["versions"], default=0) >= 2, timeout=120)
         yield c
     finally:
         c.close()
@@ -164,6 +168,8 @@ def test_pull_and_evaluate(cluster, tmp_path):
     r = cluster.cli("pull", "--router", cluster.endpoint, "--run", RUN, "--version", "999999", "--out",
                     str(tmp_path / "x.pt"))
     assert r.returncode != 0 and "no checkpoint of version 999999" in r.stderr
+    r = cluster.cli("pull", "--router", cluster.endpoint, "--run", RUN, "--best-val", "--out", str(tmp_path / "bv.pt"))
+    assert r.returncode != 0 and "no validated checkpoint yet" in r.stderr  # the tiny run does not validate
     r = cluster.cli("eval", "--checkpoint", str(out), "--tracks", "splits", "--runs", "2", "--steps", "30",
                     "--json", "-", timeout=120)
     assert r.returncode == 0, r.stderr

@@ -126,6 +126,23 @@ def test_learner_checkpoints_resume_and_evaluate_format(tmp_path):
     assert [json.loads(x)["version"] for x in lines] == [1, 2, 3]
 
 
+def test_learner_validates_every_k_updates_and_keeps_the_best(tmp_path):
+    core = LearnerCore(config("validation.every=2", "validation.tracks=[oval]", "validation.runs=1",
+                              "validation.steps=20"), tmp_path, log=lambda line: None)
+    core.set_live({"a"})
+    for v in range(4):
+        core.offer(rollout_msg("a", v, core.learner_life))
+        core.step(lambda version, seqs: None, lambda: None)
+    val = [json.loads(x) for x in (tmp_path / "metrics.jsonl").read_text().splitlines()]
+    val = [r for r in val if "val_score" in r]
+    assert [r["iteration"] for r in val] == [2, 4] and all("val_track_oval_success" in r for r in val)
+    best = torch.load(tmp_path / "checkpoints" / "best_val.pt", weights_only=False)
+    assert best["best_val"] == max(r["val_score"] for r in val) and best["kind"] == "agileflight-cluster"
+    assert core.time["validation"] > 0
+    again = LearnerCore(config("validation.every=2"), tmp_path, log=lambda line: None)
+    assert again.validation.best == core.validation.best  # a restarted learner keeps the best so far
+
+
 # ------------------------------------------------------------------------------ task manager
 def returns(worker, version, push, values):
     return M.decode_returns(M.encode_returns(worker, 0, version, push.slots, push.task_ids, values))

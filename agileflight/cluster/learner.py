@@ -52,6 +52,7 @@ from agileflight.rl.checkpoint import CheckpointStore, load_checkpoint
 from agileflight.rl.ppo import PPO, Rollout
 from agileflight.training.rollout import EpisodeStats, training_score
 from agileflight.training.rundir import run_checkpoint
+from agileflight.training.validate import ValidationSchedule
 
 
 def rollout_of(a: RolloutArrays) -> Rollout:
@@ -94,6 +95,8 @@ class LearnerCore:
         self.wall_before = 0.0
         self.best_metric = -math.inf
         self._best_pending = False
+        # validation flights every `validation.every` updates, best_val.pt (as the trainer)
+        self.validation = ValidationSchedule(cfg.validation, self.store, log=log)
         self.resumed_from: str | None = None
         latest = self.store.path("latest")
         if resume and latest.exists():
@@ -104,6 +107,7 @@ class LearnerCore:
             self.wall_before = float(ckpt.get("wall_s", 0.0))
             bm = ckpt.get("best_metric")
             self.best_metric = -math.inf if bm is None else float(bm)
+            self.validation.best = float(ckpt.get("best_val", -math.inf))
             if ckpt.get("torch_rng") is not None:
                 torch.set_rng_state(ckpt["torch_rng"])
             self.resumed_from = str(latest)
@@ -149,7 +153,8 @@ class LearnerCore:
     def checkpoint_payload(self) -> dict:
         return run_checkpoint("agileflight-cluster", self.ppo, self.cfg, self.env_steps, self.iteration,
                               self.wall_before + (time.time() - self._t0), torch_rng=torch.get_rng_state(),
-                              best_metric=None if self.best_metric == -math.inf else self.best_metric)
+                              best_metric=None if self.best_metric == -math.inf else self.best_metric,
+                              best_val=self.validation.best)
 
     def save(self) -> Path:
         t0 = time.perf_counter()
@@ -308,8 +313,9 @@ class LearnerCore:
         """One turn of the learner's loop, after the rollouts that arrived were offered. When
         the batch is complete (`ready`), in this order: with max_policy_lag > 0,
         `announce_taken(version of the update that starts, taken_seqs())` (so that the workers
-        collect while it runs); the update; `publish_weights()` (the new version's); a
-        checkpoint when one is due. Then, once, when training has just finished: a final
+        collect while it runs); the update; `publish_weights()` (the new version's); the
+        validation flights when due (`validation.every` updates; best_val.pt); a checkpoint
+        when one is due. Then, once, when training has just finished: a final
         checkpoint and `publish_weights()` again (now marked done: the workers stop)."""
         result = StepResult()
         if self.ready():
@@ -319,6 +325,11 @@ class LearnerCore:
             t0 = time.perf_counter()
             publish_weights()
             self.time["publish"] += time.perf_counter() - t0
+            if self.validation.due(self.iteration):  # blocks the loop for the validation flights
+                t0 = time.perf_counter()
+                self.validation.run(self.ppo, self.cfg.env, self.iteration, self.env_steps, self.metrics,
+                                    self.checkpoint_payload)
+                self.time["validation"] += time.perf_counter() - t0
             if self.should_checkpoint():
                 result.checkpoint = self.save()
         if self.finished and not self._finish_announced:

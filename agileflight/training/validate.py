@@ -15,9 +15,12 @@ from agileflight.training.config import ValidationConfig
 
 
 class ValidationSchedule:
-    def __init__(self, cfg: ValidationConfig, store: CheckpointStore, quiet: bool = False) -> None:
+    def __init__(self, cfg: ValidationConfig, store: CheckpointStore, quiet: bool = False,
+                 log: Callable[[str], None] | None = None) -> None:
         self.cfg, self.store, self.quiet = cfg, store, quiet
+        self.log = log or (lambda line: print(line, flush=True))
         self.best = -math.inf  # the best val_score so far (restored on --resume)
+        self.best_iteration: int | None = None  # when it was flown (this process only)
         self.validator = None
         if cfg.every:
             from agileflight.eval.validation import Validator  # builds tracks: only when validating
@@ -41,11 +44,11 @@ class ValidationSchedule:
                   "val_seconds": round(time.perf_counter() - t0, 2)}
         metrics.write(record)
         if val["val_score"] > self.best:
-            self.best = val["val_score"]
+            self.best, self.best_iteration = val["val_score"], iteration
             self.store.save_named("best_val", payload())
         if not self.quiet:
             oof = (f", out-of-family {val['val_oof_s_pw']:.4f} (success {val['val_oof_success']:.2f})"
                    if self.validator.out_of_family else "")
-            print(f"validation at {env_steps / 1e6:.2f}M steps: S_pw in-family {val['val_in_s_pw']:.4f} "
-                  f"(success {val['val_in_success']:.2f}){oof}; best {self.best:.4f}", flush=True)
+            self.log(f"validation at {env_steps / 1e6:.2f}M steps: S_pw in-family {val['val_in_s_pw']:.4f} "
+                     f"(success {val['val_in_success']:.2f}){oof}; best {self.best:.4f}")
         return record
