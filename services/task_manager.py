@@ -89,6 +89,8 @@ class TaskManagerLoop:
                      len(self.core.tasks.active_slots), self.core.tasks.switches)
         self.limits = wire.Limits(max_bytes=self.cluster_cfg.max_message_bytes)
         self.drops = wire.DropCounter("message", interval=self.cluster_cfg.warn_every_s, logger=log)
+        self.query_drops = wire.DropCounter("query", interval=self.cluster_cfg.warn_every_s, logger=log)
+        self.query_lock = threading.Lock()  # queries are answered on Zenoh's threads
         self.ident = default_id("task-manager")
         self.wake = threading.Event()  # set by every inbox put
         self.returns_inbox = Inbox(0, self.wake)
@@ -139,6 +141,7 @@ class TaskManagerLoop:
     def refresh_status(self) -> None:
         status = self.core.status()
         status["invalid"] = dict(self.drops.counts)
+        status["invalid_queries"] = dict(self.query_drops.counts)  # by kind: key (unknown)
         status["id"] = self.ident
         self.status_bytes = self.wire.encode_status("tm_status/1", status)
 
@@ -161,6 +164,8 @@ class TaskManagerLoop:
                 ok, data = box["reply"]
                 (q.reply(key, data) if ok else q.reply_err(data))
             return
+        with self.query_lock:  # counted by kind, as bad messages are
+            self.query_drops.drop(f"unknown tasks query {key!r}", kind="key")
         q.reply_err(self.wire.encode_error(f"unknown tasks query {key!r} (status, assign/<worker>)"))
 
     # ------------------------------------------------------------------ what arrives (main thread)

@@ -277,6 +277,12 @@ class WorkerLoop:
         if self.stop.is_set() or core.training_finished:
             return False
         if decision == TIMED_OUT:
+            # Weights put while our link was down are lost (a learner restarted meanwhile puts its
+            # first ones once, and updates on rollouts acted by them): ask for the latest first.
+            if self.take_weights([data for _, data, ok in query(self.session, self.keys.weights, timeout=2.0) if ok]):
+                self.log.info("no weights came for %.0f s: took version %d from the learner", core.weights_timeout_s,
+                              core.version)
+                return True
             self.log.warning("no newer weights for %.0f s: acting again with version %d", core.weights_timeout_s,
                              core.version)
             core.give_up_waiting()
@@ -294,7 +300,8 @@ class WorkerLoop:
                                    collected.task_ids, ep, timing)
         returns = wire.encode_returns(self.ident, collected.seq, collected.rollout.version, collected.slots,
                                       collected.task_ids, collected.returns, collected.summary,
-                                      {"dropped": self.drops.total, "rollout_bytes": len(data), **timing})
+                                      {"dropped": self.drops.total, "rollout_bytes": len(data), **timing,
+                                       **{f"dropped.{k}": v for k, v in self.drops.counts.items()}})
         t1 = time.perf_counter()
         self.rollout_publisher.put(data)
         self.returns_publisher.put(returns)

@@ -1,4 +1,4 @@
-"""`agileflight bench sim|tracks|train|cluster|export|render`: speed, printed as a table or JSON."""
+"""`agileflight bench sim|tracks|train|cluster|chaos|export|render`: speed (chaos: faults), as a table or JSON."""
 from __future__ import annotations
 
 import importlib
@@ -20,13 +20,20 @@ def _cluster(args) -> int:
     return importlib.import_module("services.bench_cluster").main(args.argv, prog="agileflight bench cluster")
 
 
+def _chaos(args) -> int:
+    # It starts, kills and floods the services, so it lives in services/ too.
+    return importlib.import_module("services.bench_chaos").main(args.argv, prog="agileflight bench chaos")
+
+
 def register(sub) -> None:
-    p = sub.add_parser("bench", help="benchmarks: sim, tracks, train, cluster, export, render")
+    p = sub.add_parser("bench", help="benchmarks: sim, tracks, train, cluster, chaos, export, render")
     bsub = p.add_subparsers(dest="what", metavar="WHAT", required=True)
     for name in ("sim", "tracks", "train", "cluster", "export", "render"):
         if name == "cluster":
             add_passthrough(bsub, name, "Cluster speed: env-steps/s the learner consumes with 1 and 2 workers, "
                             "beside the in-process trainer.", _cluster)
+            add_passthrough(bsub, "chaos", "A tiny cluster trains while workers, the learner and the task manager "
+                            "are killed, stopped and flooded with malformed messages; checks the invariants.", _chaos)
             continue
         try:
             mod = importlib.import_module(f"agileflight.bench.{name}")
