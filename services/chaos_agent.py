@@ -72,7 +72,7 @@ class Agent:
             data = replies[-1]
             try:
                 msg = wire.decode_weights(data)  # checks finiteness and |w| <= 1e6
-                w.update(version=msg.version, learner_life=getattr(msg, "learner_life", None) or getattr(msg, "epoch"),
+                w.update(version=msg.version, learner_life=msg.learner_life,
                          finite=True)
                 self.ctx.weights = data
                 self.ctx.template = {k: tuple(v.shape) for k, v in msg.state["actor"].items()}
@@ -87,7 +87,7 @@ class Agent:
         if not L:
             self.ctx.learner_life = None
             return
-        self.ctx.learner_life = L.get("learner_life", L.get("epoch"))
+        self.ctx.learner_life = L.get("learner_life")
         self.ctx.version = int(L.get("version", 0))
         self.ctx.max_policy_lag = int(L.get("max_policy_lag", 0))
 

@@ -27,8 +27,7 @@ from agileflight.cluster import wire
 
 INTRUDER = "chaos-intruder"  # the name every flooded message claims (it never owns anything)
 OTHER = "chaos-other"  # a second name: messages whose worker is not the one in their key
-# The drop kind of a sample acted by another learner life's weights ("epoch" before the rename).
-OTHER_LIFE = "other_life" if "other_life" in wire.KINDS else "epoch"
+OTHER_LIFE = "other_life"  # the drop kind of a sample acted by another learner life's weights
 QUERY_KINDS = ("key", "parameter")  # how the services count bad queries
 
 
@@ -80,10 +79,7 @@ def classify_rollout(data: bytes, key_worker: str, ctx: Context) -> tuple[str, s
         return "invalid", e.kind
     if msg.worker != key_worker:
         return "invalid", "field"
-    life = getattr(msg, "learner_life", None)
-    if life is None:
-        life = getattr(msg, "epoch")
-    if life != ctx.learner_life:
+    if msg.learner_life != ctx.learner_life:
         return "dropped", OTHER_LIFE
     if msg.version > ctx.version:
         return "invalid", "version"
@@ -459,17 +455,14 @@ class Factory:
     def taken(self, ctx: Context) -> Crafted:
         v = self.rng.choice(["garbage", "schema_name", "field_missing", "field_unknown", "field_name", "field_type",
                              "range_negative"])
-        m = {"schema": "taken/1", "epoch": "chaos-old-life", "version": 1, "taken": {INTRUDER: 1}}
-        # the learner life's field under its wire name (renamed from `epoch` to `learner_life`)
-        life_field = "learner_life" if _field_name_is_learner_life() else "epoch"
-        m[life_field] = m.pop("epoch")
+        m = {"schema": "taken/1", "learner_life": "chaos-old-life", "version": 1, "taken": {INTRUDER: 1}}
         if v == "garbage":
             data = self.garbage()
         else:
             if v == "schema_name":
                 m["schema"] = "taken/2"
             elif v == "field_missing":
-                m.pop(self.rng.choice(["version", "taken", life_field]))
+                m.pop(self.rng.choice(["version", "taken", "learner_life"]))
             elif v == "field_unknown":
                 m["chaos"] = 0
             elif v == "field_name":
@@ -520,7 +513,3 @@ class Factory:
             raise AssertionError(f"crafted assignment {v} would be accepted")
         return Crafted(f"worker:{ident}", kind[0], kind[1], v, ctx.keys.assign(ident), data)
 
-
-def _field_name_is_learner_life() -> bool:
-    """Whether the wire names the learner life `learner_life` (else `epoch`, its first name)."""
-    return "learner_life" in _unpack(wire.encode_taken("x", 0, {}))
