@@ -87,6 +87,29 @@ def lap(x):
     return "-" if x is None else f"{x:.3f}"
 
 
+def start_pose_ablation() -> list[str]:
+    """The generalist's second stage with and without random start poses, at the same budget
+    (docs/ablation_start_poses/eval_*.json): S_pw and success on both test sets and by kind."""
+    rows = [("random start poses (`generalist_state_any_start.yaml`)", "eval_any_start_50M.json"),
+            ("starts lined up behind a gate (`generalist_state_gate_starts.yaml`)", "eval_gate_starts_50M.json")]
+    kinds = ("published", "elements", "fourier", "lissajous", "polygon")
+    lines = ["| second stage | in-family S_pw | in-family success | out-of-family S_pw | out-of-family success | "
+             + " | ".join(kinds) + " |", "|---|---|---|---|---|---|" + "---|" * (len(kinds) - 1)]
+    for label, name in rows:
+        path = ROOT / "docs" / "ablation_start_poses" / name
+        if not path.is_file():
+            continue
+        r = json.loads(path.read_text())
+        sets = {Path(x["name"]).name: x for x in r["sets"]}
+        by_kind: dict[str, list[float]] = {}
+        for t in r["tracks"][sets["testset"]["num_tracks"]:]:
+            by_kind.setdefault(kind(t["name"]), []).append(t["success_rate"])
+        cells = [f"{sum(v) / len(v):.0%}" for v in (by_kind.get(k, []) for k in kinds) if v]
+        lines.append(f"| {label} | {sets['testset']['s_pw']:.4f} | {sets['testset']['success_rate']:.1%} | "
+                     f"{sets['testset_oof']['s_pw']:.4f} | {sets['testset_oof']['success_rate']:.1%} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     """Per core track: the generalist zero-shot, fine-tuned and the specialist (each on that
     track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
@@ -151,6 +174,13 @@ def main() -> int:
               "single-track policy trained on each (`models/st_<track>/`, evaluated on its own track); both 25 runs, "
               "seed 0. The paper's figures come from its own simulator, drone and layouts: only the gap compares.",
               "", *lap_gap(results)]
+    lines += ["", "## Where training episodes start", "",
+              "Both runs continue the 10^8-env-step snapshot of `configs/experiments/generalist_state.yaml` for "
+              "5·10^7 env-steps with the same config and seed; they differ only in where training episodes start: a "
+              "quarter of them from a random pose in front of a random gate (`env.random_start_pose: 0.25`, beside "
+              "`random_start_gate: 0.25`), or half of them 2 m behind a random gate, facing it (`random_start_gate: 0.5`, "
+              "the first stage's setting). The checkpoints are the runs' `step_0050M.pt`; 25 runs per track, seed 0.", "",
+              *start_pose_ablation()]
     lines += ["", "## Fine-tuning the generalist on one track", "",
               "The generalist (`models/generalist_state/`) trained on one core track with `--init-from` "
               "(`configs/experiments/ft_<track>.yaml`: the specialist's setup, learning rate 2·10^-4, 2·10^7 env-steps; "
