@@ -85,11 +85,14 @@ def test_readme_results_table_matches_the_jsons():
         assert q.group(2) == pct(o["success_rate"], len(q.group(2).split(".")[1])), (model, "out-of-family success")
         steps = re.search(r"(\d(?:\.\d+)?e\d+) env-steps", first)
         assert steps and abs(r["env_steps"] / float(steps.group(1)) - 1) < 0.05, (model, steps, r["env_steps"])
-        s = re.fullmatch(r"([0-9.]+) %, ([0-9.]+) s", row["SplitS"])
+        s = re.fullmatch(r"([0-9.]+) %(?:, ([0-9.]+) s)?", row["SplitS"])  # no lap quoted: none flown
         assert s, row["SplitS"]
         t = splits_result(model)
         assert s.group(1) == pct(t["success_rate"], 0), (model, "SplitS success", s.group(1))
-        assert s.group(2) == f"{t['fastest_lap_s']:.{len(s.group(2).split('.')[1])}f}", (model, "SplitS lap", s.group(2))
+        if s.group(2) is None:
+            assert t["fastest_lap_s"] is None, (model, "SplitS has a lap the README leaves out")
+        else:
+            assert s.group(2) == f"{t['fastest_lap_s']:.{len(s.group(2).split('.')[1])}f}", (model, "SplitS lap")
         checked += 1
     assert checked >= 2  # the generalist and the single-track policy
 
