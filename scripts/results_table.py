@@ -87,6 +87,19 @@ def lap(x):
     return "-" if x is None else f"{x:.3f}"
 
 
+def flight_stats() -> list[str]:
+    """How each policy flies SplitS (docs/flight_stats/splits_<model>.json, scripts/flight_stats.py)."""
+    lines = ["| policy | mean speed [m/s] | top speed [m/s] | mean thrust command (share of full) | "
+             "steps at full thrust |", "|---|---|---|---|---|"]
+    for model in ("generalist_state", "generalist_state_any_start", "ft_splits", "st_splits"):
+        path = ROOT / "docs" / "flight_stats" / f"splits_{model}.json"
+        if path.is_file():
+            r = json.loads(path.read_text())
+            lines.append(f"| {model} | {r['speed_mean']:.1f} | {r['speed_top']:.1f} | {r['thrust_mean']:.0%} | "
+                         f"{r['thrust_at_max']:.1%} |")
+    return lines
+
+
 def start_pose_ablation() -> list[str]:
     """The generalist's second stage with and without random start poses, at the same budget
     (docs/ablation_start_poses/eval_*.json): S_pw and success on both test sets and by kind."""
@@ -181,6 +194,13 @@ def main() -> int:
               "`random_start_gate: 0.25`), or half of them 2 m behind a random gate, facing it (`random_start_gate: 0.5`, "
               "the first stage's setting). The checkpoints are the runs' `step_0050M.pt`; 25 runs per track, seed 0.", "",
               *start_pose_ablation()]
+    lines += ["", "## How the policies fly SplitS", "",
+              "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
+              "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "
+              "splits --runs 8 --json docs/flight_stats/splits_<model>.json`). The specialist flies at full thrust most "
+              "of the time; the generalist of the paper's configuration never does, holds its thrust command at about "
+              "half of full and flies 30 % slower on average (the interim generalist crashes on SplitS and restarts, so "
+              "its figures mix several starts); the fine-tune gets most of the way back.", "", *flight_stats()]
     lines += ["", "## Fine-tuning the generalist on one track", "",
               "The generalist (`models/generalist_state/`) trained on one core track with `--init-from` "
               "(`configs/experiments/ft_<track>.yaml`: the specialist's setup, learning rate 2·10^-4, 2·10^7 env-steps; "
