@@ -293,9 +293,8 @@ class WorkerLoop:
         collected = self.core.collect()
         timing["collect_s"] = collected.collect_s
         t0 = time.perf_counter()
-        episodes = collected.episodes
-        ep = wire.episodes_to_arrays(episodes["returns"], episodes["gates"], episodes["laps"], episodes["crashed"],
-                                     episodes["success"], episodes["lap_times"])
+        e = collected.episodes
+        ep = wire.episodes_to_arrays(e.returns, e.gates, e.laps, e.crashed, e.success, e.best)
         data = wire.encode_rollout(collected.rollout, self.ident, collected.seq, self.core.learner_life, collected.slots,
                                    collected.task_ids, ep, timing)
         returns = wire.encode_returns(self.ident, collected.seq, collected.rollout.version, collected.slots,

@@ -265,3 +265,17 @@ def test_drop_counter_counts_and_rate_limits(caplog):
     assert drops.counts == {"garbage": 5, "stale": 1} and drops.total == 6
     warnings = [r for r in caplog.records if "dropped rollout" in r.getMessage()]
     assert len(warnings) == 2  # one per kind within the interval
+
+
+def test_episode_arrays_round_trip_into_episode_stats():
+    from agileflight.training.rollout import EpisodeStats
+
+    sent = EpisodeStats()
+    sent.returns, sent.gates, sent.laps = [1.5, -2.0], [3, 0], [1, 0]
+    sent.crashed, sent.success, sent.best = [False, True], [True, False], [5.25]
+    got = EpisodeStats()
+    got.add_arrays(M.episodes_to_arrays(sent.returns, sent.gates, sent.laps, sent.crashed, sent.success, sent.best))
+    got.add_arrays(M.episodes_to_arrays([], [], [], [], [], []))
+    assert (got.returns, got.gates, got.laps, got.crashed, got.success, got.best) == \
+        (sent.returns, sent.gates, sent.laps, sent.crashed, sent.success, sent.best)
+    assert got.summary() == sent.summary()

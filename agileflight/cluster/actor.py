@@ -56,7 +56,7 @@ class Collected:
     slots: np.ndarray  # [N] global slot numbers
     task_ids: np.ndarray  # [N] task each slot flew during the rollout
     returns: np.ndarray  # [N] float64 cumulative rollout reward per slot
-    episodes: dict  # finished-episode lists (EpisodeStats fields)
+    episodes: EpisodeStats  # the episodes that finished in it
     summary: dict  # counts over the rollout
     collect_s: float
 
@@ -229,11 +229,9 @@ class ActorCore:
         returns = rollout.rewards.sum(0).to(torch.float64).numpy()
         self.rollouts_this_version += 1
         self.seq += 1
-        episodes = {"returns": stats.returns, "gates": stats.gates, "laps": stats.laps,
-                    "crashed": stats.crashed, "success": stats.success, "lap_times": stats.best}
         n = len(stats.returns)
         summary = {"episodes": n, "success": float(sum(stats.success)), "crashed": float(sum(stats.crashed)),
                    "laps": float(sum(stats.laps)), "gates": float(sum(stats.gates)),
                    "return_sum": float(sum(stats.returns))}
-        return Collected(rollout, self.seq, self.slots.copy(), task_ids, returns, episodes, summary,
+        return Collected(rollout, self.seq, self.slots.copy(), task_ids, returns, stats, summary,
                          time.perf_counter() - t0)

@@ -210,14 +210,8 @@ class LearnerCore:
             return "stale"
         self.batch.append(_Item(rollout_of(msg.rollout), msg.worker, now, lag))
         seen["accepted"] += 1
-        ep = msg.episodes
-        self.window.returns += ep["ep_return"].tolist()
-        self.window.gates += ep["ep_gates"].tolist()
-        self.window.laps += ep["ep_laps"].tolist()
-        self.window.crashed += ep["ep_crashed"].tolist()
-        self.window.success += ep["ep_success"].tolist()
-        self.window.best += ep["lap_times"].tolist()
-        self._batch_eps.append(ep)
+        self.window.add_arrays(msg.episodes)
+        self._batch_eps.append(msg.episodes)
         return "accepted"
 
     def _producing(self, worker: str) -> None:
@@ -277,12 +271,7 @@ class LearnerCore:
         self._rate.append((now, self.env_steps))
         ep = EpisodeStats()
         for e in eps:
-            ep.returns += e["ep_return"].tolist()
-            ep.gates += e["ep_gates"].tolist()
-            ep.laps += e["ep_laps"].tolist()
-            ep.crashed += e["ep_crashed"].tolist()
-            ep.success += e["ep_success"].tolist()
-            ep.best += e["lap_times"].tolist()
+            ep.add_arrays(e)
         self.last_episodes = ep.summary()
         record = {"iteration": self.iteration, "version": self.version, "learner_life": self.learner_life,
                   "env_steps": self.env_steps,

@@ -44,6 +44,16 @@ class EpisodeStats:
         for k, v in info.get("ep_terms", {}).items():
             self.terms.setdefault(k, []).extend(v.tolist())
 
+    def add_arrays(self, ep) -> None:
+        """Finished episodes as a rollout message carries them (agileflight.cluster.wire's
+        episode arrays: ep_return, ep_gates, ep_laps, ep_crashed, ep_success, lap_times)."""
+        self.returns += ep["ep_return"].tolist()
+        self.gates += ep["ep_gates"].tolist()
+        self.laps += ep["ep_laps"].tolist()
+        self.crashed += ep["ep_crashed"].tolist()
+        self.success += ep["ep_success"].tolist()
+        self.best += ep["lap_times"].tolist()
+
     def summary(self) -> dict:
         def mean(x):
             return float(np.mean(x)) if x else float("nan")
