@@ -54,8 +54,8 @@ def main() -> None:
     print(f"{track.name}, {args.runs} runs: speed mean {v.mean():.2f} m/s, top {v.max():.2f} m/s")
     print(f"  thrust command mean {thrust.mean():.0%} of full; at maximum: {out['thrust_at_max']:.1%} of steps")
     for i, name in ((1, "roll rate"), (2, "pitch rate"), (3, "yaw rate")):
-        out[f"{name.split()[0]}_rate_at_limit"] = float((np.abs(a[..., i]) > 0.98).mean())
-        print(f"  {name} command at its limit: {out[f'{name.split()[0]}_rate_at_limit']:.1%} of steps")
+        share = out[f"{name.split()[0]}_rate_at_limit"] = float((np.abs(a[..., i]) > 0.98).mean())
+        print(f"  {name} command at its limit: {share:.1%} of steps")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
 

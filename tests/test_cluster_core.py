@@ -278,6 +278,7 @@ def test_one_learner_update_equals_the_in_process_trainers_on_the_same_batch(tmp
                            M.Limits(steps=cfg.rollout_steps))
     assert core.offer(msg) == "accepted" and core.ready()
 
+    start = {k: w.clone() for k, w in trainer.ppo.state_dict()["actor"].items()}
     torch.manual_seed(11)
     trainer.ppo.set_progress(rollout.num_steps / cfg.total_env_steps)
     trainer.ppo.update(rollout)
@@ -288,5 +289,4 @@ def test_one_learner_update_equals_the_in_process_trainers_on_the_same_batch(tmp
         for k, w in a[net].items():
             assert torch.equal(w, b[net][k]), f"{net}.{k}"
     assert torch.equal(a["norm"]["mean"], b["norm"]["mean"]) and a["lr"] == b["lr"]
-    moved = any(not torch.equal(w, v) for w, v in zip(a["actor"].values(), LearnerCore(cfg, tmp_path / "x").ppo.state_dict()["actor"].values()))
-    assert moved  # the update changed the weights: the comparison is not of two untouched copies
+    assert any(not torch.equal(w, start[k]) for k, w in a["actor"].items())  # the update moved the weights

@@ -182,7 +182,7 @@ class RacingEnv:
         if training_start and self.random_start > 0:
             pos, yaw, nxt = self._training_starts(idx, pos, yaw, nxt)
         jitter = torch.tensor(self.cfg.start_jitter, dtype=torch.float32, device=self.device)
-        pos = pos + (torch.rand(n, 3, generator=self.gen).to(self.device) * 2 - 1) * jitter
+        pos = pos + (self._rand(n, 3) * 2 - 1) * jitter
         pos = torch.maximum(torch.minimum(pos, self.safe_hi[idx]), self.safe_lo[idx])
         self.sim.reset(idx, pos, yaw)
         self.next_gate[idx] = nxt

@@ -67,7 +67,8 @@ class Trainer:
         self.iteration = int(ckpt["iteration"])
         self.wall_before = float(ckpt.get("wall_s", 0.0))
         self.validation.best = float(ckpt.get("best_val", -math.inf))
-        self.best_metric = float(self.store.index.get("best_metric") or -math.inf)
+        best = self.store.index.get("best_metric")
+        self.best_metric = -math.inf if best is None else float(best)  # 0.0 is a score
         self.tasks.load_state_dict(ckpt["tasks"])
         torch.set_rng_state(ckpt["torch_rng"])
         tracks = self.tasks.current_tracks()
