@@ -148,3 +148,17 @@ def test_experiment_configs_load_and_extend(tmp_path):
     bad.write_text("run: x\nppo: {epochz: 3}\ntasks: {tracks: [splits]}\n")
     with pytest.raises(ConfigError, match="bad.yaml: ppo.epochz: unknown key"):
         load_train_config(bad)
+
+
+def test_numbers_without_a_dot_read_as_numbers(tmp_path):
+    """YAML 1.1 reads 5e7 and 3e-4 as strings; a config or an override means the number."""
+    from agileflight.config import ConfigError
+    from agileflight.training.config import load_train_config
+
+    cfg = load_train_config("configs/experiments/st_splits.yaml", ["total_env_steps=5e7", "ppo.lr=3e-4"])
+    assert cfg.total_env_steps == 50_000_000 and isinstance(cfg.total_env_steps, int)
+    assert cfg.ppo.lr == pytest.approx(3e-4)
+    with pytest.raises(ConfigError, match="total_env_steps: expected an integer, got 5.5"):
+        load_train_config("configs/experiments/st_splits.yaml", ["total_env_steps=5.5e0"])
+    with pytest.raises(ConfigError, match="ppo.lr: expected a number, got 'fast'"):
+        load_train_config("configs/experiments/st_splits.yaml", ["ppo.lr=fast"])
