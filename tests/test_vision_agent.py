@@ -56,6 +56,22 @@ def test_cnn_actor_sees_image_and_twelve_values_and_the_critic_the_state():
         ppo.actor.embed(torch.zeros(2, 64, 64, dtype=torch.uint8))
 
 
+def test_with_cnn_previous_action_the_actor_also_sees_the_four_action_values():
+    torch.manual_seed(0)
+    net = NetworkConfig(actor="cnn", actor_hidden=[32], critic_hidden=[32], cnn_previous_action=True)
+    ppo = make_ppo(PPOConfig(network=net), EnvConfig(observation="vision"))
+    assert ppo.actor.state_dim == 16
+    obs = torch.randn(5, 40)
+    img = torch.randint(0, 256, (5, 84, 84), dtype=torch.uint8)
+    mean = ppo.actor(obs, img)[0]
+    action = obs.clone()
+    action[:, 12:16] += 1.0  # the previous action
+    assert not torch.allclose(ppo.actor(action, img)[0], mean)
+    gates = obs.clone()
+    gates[:, 16:] += 5.0  # the gate vectors stay the critic's
+    assert torch.equal(ppo.actor(gates, img)[0], mean)
+
+
 def test_the_env_renders_the_image_of_the_returned_observation_and_keeps_the_state_path():
     state, vision = RacingEnv(EnvConfig(), resolve_tracks(["splits"]) * 3, seed=2), vision_env(3, seed=2)
     assert state.image is None and state.renderer is None
@@ -132,10 +148,16 @@ def test_a_dagger_iteration_lowers_the_imitation_loss_on_its_data():
     assert data.labels.std(0).min() > 0.02
     replay = Replay(400)
     replay.add(data)
+    start = {k: v.clone() for k, v in student.actor.state_dict().items()}
     before = imitation_loss(student, data)
     regress(student, replay, DAggerConfig(gradient_steps=60, minibatch=40, lr=1e-3), gen)
     after = imitation_loss(student, data)
     assert after < 0.5 * before
+    # in bfloat16 the same regression learns as well, its weights kept in float32
+    student.actor.load_state_dict(start)
+    regress(student, replay, DAggerConfig(gradient_steps=60, minibatch=40, lr=1e-3, bf16=True), gen)
+    assert all(p.dtype == torch.float32 for p in student.actor.parameters())
+    assert imitation_loss(student, data) < 0.5 * before
     _, _, _, share = fly_mixture(env, student, teacher, obs, 5, beta=0.0, gen=gen, stats=EpisodeStats())
     assert share == 1.0
 
@@ -192,3 +214,29 @@ def test_distillation_validates_the_student_and_keeps_its_best(tmp_path):
     best = load_checkpoint(tmp_path / "student" / "checkpoints" / "best_val.pt")
     assert best["kind"] == "agileflight-distill"
     assert best["iteration"] == next(r["iteration"] for r in val if r["val_score"] == max(v["val_score"] for v in val))
+
+
+def test_a_resumed_distillation_continues_the_student_the_slots_and_the_counters(tmp_path):
+    torch.manual_seed(0)
+    teacher_path = tmp_path / "teacher.pt"
+    teacher = teacher_ppo()
+    torch.save({"ppo": teacher.state_dict(), "config": {"env": to_dict(EnvConfig()), "ppo": to_dict(teacher.cfg)}},
+               teacher_path)
+    cfg = DistillConfig(run="student", teacher=str(teacher_path), threads=1, num_envs=4, rollout_steps=10,
+                        total_env_steps=40, ppo=VISION_PPO, env=EnvConfig(observation="vision"),
+                        dagger=DAggerConfig(gradient_steps=2, minibatch=16, replay_iterations=2),
+                        tasks=TasksConfig(tracks=["splits"]), log_every_s=0.0, checkpoint_every=1)
+    first = Distiller(cfg, runs_dir=tmp_path, quiet=True)
+    first.train()
+    saved = first.env.state_dict()
+    with pytest.raises(FileExistsError, match="--resume"):
+        Distiller(cfg, runs_dir=tmp_path, quiet=True)
+    cfg.total_env_steps = 80
+    again = Distiller(cfg, runs_dir=tmp_path, quiet=True, resume=True)
+    assert (again.env_steps, again.iteration) == (40, 1)
+    for k, v in first.student.actor.state_dict().items():
+        assert torch.equal(again.student.actor.state_dict()[k], v)
+    assert torch.equal(again.env.observation(), saved["obs"]) and torch.equal(again.env.image, first.env.image)
+    assert len(again.replay) == 0  # the dataset refills after a resume
+    again.train()
+    assert again.env_steps == 80 and again.iteration == 2

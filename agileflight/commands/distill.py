@@ -12,7 +12,7 @@ def _distill(args) -> int:
     if args.teacher:
         overrides.append(f"teacher={args.teacher}")
     cfg = load_distill_config(args.config, overrides)
-    distiller = Distiller(cfg, runs_dir=args.runs_dir)
+    distiller = Distiller(cfg, runs_dir=args.runs_dir, resume=args.resume)
     print(f"distilling {cfg.teacher} into {cfg.run}: {cfg.num_envs} slots x {cfg.rollout_steps} steps per "
           f"iteration, {cfg.total_env_steps:,} env-steps; files in {distiller.dir}", flush=True)
     distiller.train()
@@ -30,4 +30,6 @@ def register(sub) -> None:
     p.add_argument("overrides", nargs="*", help="key=value overrides (dotted keys), e.g. num_envs=64 threads=1")
     p.add_argument("--run", help="run name (default: the config's `run`)")
     p.add_argument("--runs-dir", default="runs", help="where runs live (default: runs)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run from its latest checkpoint (the dataset refills from the next iterations)")
     p.set_defaults(func=_distill)

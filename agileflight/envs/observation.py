@@ -16,6 +16,7 @@ OBS_DIM = 40
 # The vision actor's state channels are the observation's first values, [R_WB columns, v, omega]:
 # the paper's [R~, v, w] beside the image embedding (section "Policy Learning: From State to Vision")
 PROPRIO_DIM = 12
+ACTION_DIM = 4  # the previous action follows them in the observation
 
 
 def gate_corners(gates: Gates) -> torch.Tensor:

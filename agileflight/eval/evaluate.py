@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from agileflight.config import from_dict
-from agileflight.envs.observation import PROPRIO_DIM
+from agileflight.envs.observation import ACTION_DIM, PROPRIO_DIM
 from agileflight.envs.racing import CRASH_NAMES, EnvConfig, RacingEnv
 from agileflight.eval.metrics import RunResult, overall, track_summary
 from agileflight.rl.checkpoint import load_checkpoint
@@ -38,10 +38,12 @@ class Policy:
 
 def make_ppo(ppo_cfg: PPOConfig, env_cfg: EnvConfig, device="cpu", init_action: torch.Tensor | None = None) -> PPO:
     """The PPO of a run's configs; a CNN actor gets the env's image size and sees the
-    observation's first PROPRIO_DIM values ([R~, v, w]) beside the image."""
+    observation's first PROPRIO_DIM values ([R~, v, w]) beside the image, and the previous
+    action after them with network.cnn_previous_action."""
     cam = env_cfg.image.camera
+    state_dim = PROPRIO_DIM + (ACTION_DIM if ppo_cfg.network.cnn_previous_action else 0)
     return PPO(RacingEnv.obs_dim, RacingEnv.act_dim, ppo_cfg, device, init_action,
-               image_shape=(cam.height, cam.width), actor_state_dim=PROPRIO_DIM)
+               image_shape=(cam.height, cam.width), actor_state_dim=state_dim)
 
 
 def load_policy(path: str, device: str = "cpu") -> Policy:

@@ -30,6 +30,10 @@ class NetworkConfig:
     cnn_kernels: list[int] = field(default_factory=lambda: [8, 4, 3])
     cnn_strides: list[int] = field(default_factory=lambda: [4, 2, 1])
     embedding: int = 128  # the paper's 128-value image embedding
+    # with actor: cnn, the actor also sees its previous action beside [R~, v, w] (the paper's
+    # vision actor does not list it; a distilled student needs it: the state teacher's action
+    # follows its own previous one, which the image does not show)
+    cnn_previous_action: bool = False
 
     def __post_init__(self) -> None:
         require(self.actor in ("mlp", "lstm", "cnn"), "actor", f"unknown {self.actor!r} (known: mlp, lstm, cnn)")

@@ -142,6 +142,9 @@ class DAggerConfig:
     minibatch: int = 512
     lr: float = 3e-4
     max_grad_norm: float = 1.0
+    # the regression's forward and backward in bfloat16 (torch.autocast; the weights, the
+    # optimizer and the loss stay float32): 1.5-2x faster on CPUs with AMX or AVX-512 BF16
+    bf16: bool = False
 
     def __post_init__(self) -> None:
         for name in ("beta_start", "beta_decay", "beta_min"):

@@ -120,7 +120,9 @@ def regress(student: PPO, replay: Replay, cfg: DAggerConfig, gen: torch.Generato
     total = 0.0
     for _ in range(cfg.gradient_steps):
         batch = replay.sample(min(cfg.minibatch, len(replay)), gen)
-        loss = (_mean_action(student, batch) - batch.labels.to(student.device)).pow(2).mean()
+        with torch.autocast(student.device.type, dtype=torch.bfloat16, enabled=cfg.bf16):
+            mean = _mean_action(student, batch)
+        loss = (mean.float() - batch.labels.to(student.device)).pow(2).mean()
         student.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         nn.utils.clip_grad_norm_(actor_params, cfg.max_grad_norm)

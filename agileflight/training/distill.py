@@ -5,9 +5,13 @@ slot its own), label every visited state with the teacher's deterministic action
 samples to the bounded dataset, regress the student's mean action on it; the task set may
 then switch slots to new tracks, as in training. Checkpoints have the training format
 (`ppo`, `config` with the student's `env` and `ppo`), so `agileflight eval` flies them.
+A resumed run continues the student, its optimizer, the task set, every slot's episode and the
+RNGs; the aggregated dataset (hundreds of MB of images) is not saved: it refills from the
+iterations after the resume.
 """
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -29,12 +33,12 @@ _LOSS_SAMPLES = 4096  # the newest iteration's samples whose imitation loss is l
 
 
 class Distiller:
-    def __init__(self, cfg: DistillConfig, runs_dir: str | Path = "runs", quiet: bool = False):
+    def __init__(self, cfg: DistillConfig, runs_dir: str | Path = "runs", quiet: bool = False, resume: bool = False):
         if not cfg.teacher:
             raise FileNotFoundError("distill: no teacher checkpoint (--teacher CKPT or teacher: in the config)")
         self.cfg = cfg
         self.quiet = quiet
-        self.dir, self.store, _ = start_run(cfg, runs_dir, resumable=False)
+        self.dir, self.store, ckpt = start_run(cfg, runs_dir, resume)
         teacher = load_policy(cfg.teacher, cfg.device)
         if teacher.ppo.vision or teacher.ppo.recurrent:
             raise ValueError(f"teacher {cfg.teacher}: must be a feed-forward state policy (network.actor: mlp)")
@@ -51,11 +55,32 @@ class Distiller:
         self.gen = torch.Generator().manual_seed(cfg.seed + 2)
         self.env_steps = 0
         self.iteration = 0
+        self.wall_before = 0.0
         self.validation = ValidationSchedule(cfg.validation, self.store, quiet)
+        self._env_restored = False
+        if ckpt is not None:
+            self._restore(ckpt)
 
     def checkpoint_payload(self) -> dict:
         return run_checkpoint("agileflight-distill", self.student, self.cfg, self.env_steps, self.iteration,
-                              time.time() - self._t0, teacher=self.cfg.teacher, tasks=self.tasks.state_dict())
+                              self.wall_before + time.time() - self._t0, teacher=self.cfg.teacher,
+                              tasks=self.tasks.state_dict(), env=self.env.state_dict(), torch_rng=torch.get_rng_state(),
+                              mix_rng=self.gen.get_state(), best_val=self.validation.best)
+
+    def _restore(self, ckpt: dict) -> None:
+        if ckpt.get("kind") != "agileflight-distill" or "env" not in ckpt:
+            raise ValueError(f"--resume: {self.store.path('latest')} is not a resumable distillation checkpoint")
+        self.student.load_state_dict(ckpt["ppo"])
+        self.env_steps, self.iteration = int(ckpt["env_steps"]), int(ckpt["iteration"])
+        self.wall_before = float(ckpt.get("wall_s", 0.0))
+        self.validation.best = float(ckpt.get("best_val", -math.inf))
+        self.tasks.load_state_dict(ckpt["tasks"])
+        tracks = self.tasks.current_tracks()
+        self.env.set_tracks(list(tracks), list(tracks.values()))
+        self.env.load_state_dict(ckpt["env"])
+        torch.set_rng_state(ckpt["torch_rng"])
+        self.gen.set_state(ckpt["mix_rng"])
+        self._env_restored = True
 
     def iterate(self, obs: torch.Tensor, stats: EpisodeStats) -> tuple[torch.Tensor, dict]:
         """One DAgger iteration from observation `obs`; returns the next observation and its record."""
@@ -87,7 +112,7 @@ class Distiller:
     def train(self) -> dict:
         cfg = self.cfg
         self._t0 = time.time()
-        obs = self.env.reset()
+        obs = self.env.observation() if self._env_restored else self.env.reset()
         stats = EpisodeStats()
         metrics = MetricsLog(self.dir, tensorboard=False)
         last_log, steps_at_log = time.time(), 0

@@ -41,6 +41,8 @@ ppo:                       # the student's network (and a PPO to fine-tune it wi
     cnn_kernels: [8, 4, 3]
     cnn_strides: [4, 2, 1]
     embedding: 128
+    cnn_previous_action: true   # the teacher's action follows its previous one: without it the
+                                # student fits its labels no better than from R~, v, w alone
     actor_hidden: [128, 128]
     critic_hidden: [128, 128]
     init_std: 0.5
@@ -48,10 +50,11 @@ dagger:
   beta_start: 1.0
   beta_decay: 0.5
   beta_min: 0.0
-  replay_iterations: 4     # 51,200 samples, 360 MB of images
+  replay_iterations: 8     # 102,400 samples, 720 MB of images
   gradient_steps: 100
   minibatch: 512
   lr: 3.0e-4
+  bf16: true               # the regression in bfloat16 (weights stay float32)
 tasks:
   generator: spline
   pool_size: 128
