@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 import torch
 
+from agileflight.config import ConfigError
+from agileflight.rl.networks import NetworkConfig
 from agileflight.rl.normalizer import RunningNorm
 from agileflight.rl.ppo import PPO, PPOConfig, Rollout, clipped_surrogate, compute_gae
 
@@ -98,6 +100,23 @@ def test_update_counts_versions_and_weight_decay_shrinks_weights():
     assert norms[1] < norms[0]
 
 
+def test_bf16_networks_stay_float32_and_near_their_float32_twins():
+    torch.manual_seed(0)
+    fp32 = PPO(3, 2, PPOConfig(minibatch=16, epochs=1))
+    bf16 = PPO(3, 2, PPOConfig(minibatch=16, epochs=1, network=NetworkConfig(bf16=True)))
+    bf16.load_state_dict(fp32.state_dict())
+    obs = torch.randn(64, 3) * 3
+    a32, a16 = fp32.act(obs, deterministic=True)[0], bf16.act(obs, deterministic=True)[0]
+    assert a16.dtype == torch.float32 and bf16.critic(obs).dtype == torch.float32
+    assert not torch.equal(a16, a32)  # the layers did run in bfloat16
+    assert torch.allclose(a16, a32, atol=2e-2) and torch.allclose(bf16.critic(obs), fp32.critic(obs), atol=5e-2)
+    r = tiny_rollout()
+    stats = bf16.update(r)
+    assert all(p.dtype == torch.float32 for p in bf16.params) and math.isfinite(stats["policy_loss"])
+    with pytest.raises(ConfigError, match="bf16"):
+        NetworkConfig(actor="lstm", bf16=True)
+
+
 def test_rollout_cat_offsets_truncations():
     a, b = tiny_rollout(N=4), tiny_rollout(N=3, version=2)
     c = Rollout.cat([a, b])
@@ -115,7 +134,8 @@ def test_state_round_trip_is_exact():
 
 
 @pytest.mark.slow
-def test_short_training_on_an_easy_track_raises_the_return(tmp_path):
+@pytest.mark.parametrize("bf16", [False, True])
+def test_short_training_on_an_easy_track_raises_the_return(tmp_path, bf16):
     from agileflight.config import from_dict
     from agileflight.training.config import TrainConfig
     from agileflight.training.trainer import Trainer
@@ -123,7 +143,8 @@ def test_short_training_on_an_easy_track_raises_the_return(tmp_path):
     cfg = from_dict(TrainConfig, {
         "run": "easy", "num_envs": 128, "rollout_steps": 50, "total_env_steps": 128 * 50 * 40, "log_every_s": 0.0,
         "threads": 1, "env": {"max_steps": 300, "start_jitter": [0.3, 0.3, 0.2]},
-        "ppo": {"minibatch": 1600, "epochs": 4, "network": {"actor_hidden": [64, 64], "critic_hidden": [64, 64]}},
+        "ppo": {"minibatch": 1600, "epochs": 4,
+                "network": {"actor_hidden": [64, 64], "critic_hidden": [64, 64], "bf16": bf16}},
         "tasks": {"tracks": ["oval"]},
     })
     trainer = Trainer(cfg, runs_dir=tmp_path, quiet=True)

@@ -34,6 +34,10 @@ class NetworkConfig:
     # vision actor does not list it; a distilled student needs it: the state teacher's action
     # follows its own previous one, which the image does not show)
     cnn_previous_action: bool = False
+    # the MLP and CNN layers in bfloat16 (torch.autocast): weights, optimizer, log-probabilities
+    # and losses stay float32, and acting, the update and evaluation all run the same network,
+    # so the policy that acts is the one optimized. On CPUs with AMX or AVX-512 BF16.
+    bf16: bool = False
 
     def __post_init__(self) -> None:
         require(self.actor in ("mlp", "lstm", "cnn"), "actor", f"unknown {self.actor!r} (known: mlp, lstm, cnn)")
@@ -43,6 +47,7 @@ class NetworkConfig:
         require(all(v > 0 for v in self.cnn_channels + self.cnn_kernels + self.cnn_strides),
                 "cnn_channels/cnn_kernels/cnn_strides", "must be positive")
         require(self.embedding > 0, "embedding", "must be positive")
+        require(not (self.bf16 and self.actor == "lstm"), "bf16", "is for the mlp and cnn actors (the LSTM stays float32)")
         require(self.activation in ("tanh", "elu", "relu"), "activation", f"unknown {self.activation!r}")
         require(self.init_std > 0, "init_std", "must be positive")
         require(all(h > 0 for h in self.actor_hidden + self.critic_hidden), "actor_hidden/critic_hidden", "sizes must be positive")
@@ -67,12 +72,21 @@ def mlp(inp: int, hidden: list[int], out: int, activation: str, out_gain: float)
     return nn.Sequential(*layers)
 
 
+def run_net(net: nn.Module, x: torch.Tensor, bf16: bool) -> torch.Tensor:
+    """net(x), its layers in bfloat16 when asked; the result is float32 either way."""
+    if not bf16:
+        return net(x)
+    with torch.autocast(x.device.type, dtype=torch.bfloat16):
+        return net(x).float()
+
+
 class Actor(nn.Module):
     """Gaussian policy with a state-independent log std; the mean starts at `init_action`."""
 
     def __init__(self, obs_dim: int, act_dim: int, cfg: NetworkConfig, init_action: torch.Tensor | None = None):
         super().__init__()
         self.net = mlp(obs_dim, cfg.actor_hidden, act_dim, cfg.activation, 0.01)
+        self.bf16 = cfg.bf16
         if init_action is not None:
             # e.g. hover thrust: without it the drone climbs out of the arena at every start
             with torch.no_grad():
@@ -81,7 +95,7 @@ class Actor(nn.Module):
         self.min_log_std = math.log(cfg.min_std) if cfg.min_std > 0 else -20.0
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        return self.net(obs), self.log_std.clamp(min=self.min_log_std).expand(obs.shape[0], -1)
+        return run_net(self.net, obs, self.bf16), self.log_std.clamp(min=self.min_log_std).expand(obs.shape[0], -1)
 
     def distribution(self, obs: torch.Tensor) -> torch.distributions.Normal:
         mean, log_std = self(obs)
@@ -92,6 +106,7 @@ class Critic(nn.Module):
     def __init__(self, obs_dim: int, cfg: NetworkConfig):
         super().__init__()
         self.net = mlp(obs_dim, cfg.critic_hidden, 1, cfg.activation, 1.0)
+        self.bf16 = cfg.bf16
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.net(obs).squeeze(-1)
+        return run_net(self.net, obs, self.bf16).squeeze(-1)

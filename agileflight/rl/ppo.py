@@ -289,15 +289,17 @@ class PPO:
             perm = torch.randperm(n, device=dev)
             for start in range(0, n - mb + 1, mb):
                 idx = perm[start:start + mb]
-                dist = self.distribution(b_obs[idx], None if b_img is None else b_img[idx.to(b_img.device)])
-                logp = dist.log_prob(b_act[idx]).sum(-1)
-                log_ratio = logp - b_logp[idx]
+                take = lambda x: x.index_select(0, idx)  # noqa: E731 (2-5x faster than x[idx] on CPU)
+                mb_obs = take(b_obs)
+                dist = self.distribution(mb_obs, None if b_img is None else b_img[idx.to(b_img.device)])
+                logp = dist.log_prob(take(b_act)).sum(-1)
+                log_ratio = logp - take(b_logp)
                 ratio = log_ratio.exp()
-                a = b_adv[idx]
+                a = take(b_adv)
                 if cfg.normalize_advantages:
                     a = (a - a.mean()) / (a.std() + 1e-8)
-                pg_loss = clipped_surrogate(ratio, a, cfg.clip, None if b_weight is None else b_weight[idx])
-                v_loss = 0.5 * (self.critic(b_obs[idx]) - b_ret[idx]).pow(2).mean()
+                pg_loss = clipped_surrogate(ratio, a, cfg.clip, None if b_weight is None else take(b_weight))
+                v_loss = 0.5 * (self.critic(mb_obs) - take(b_ret)).pow(2).mean()
                 entropy = dist.entropy().sum(-1).mean()
                 self._gradient_step(pg_loss, v_loss, entropy, ratio, log_ratio, stats)
                 count += 1

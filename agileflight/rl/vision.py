@@ -16,7 +16,7 @@ import math
 import torch
 from torch import nn
 
-from agileflight.rl.networks import NetworkConfig, mlp
+from agileflight.rl.networks import NetworkConfig, mlp, run_net
 
 
 def encoder(cfg: NetworkConfig, height: int, width: int) -> nn.Sequential:
@@ -46,6 +46,7 @@ class VisionActor(nn.Module):
         self.image_shape = tuple(image_shape)
         self.encoder = encoder(cfg, *self.image_shape)
         self.head = mlp(cfg.embedding + state_dim, cfg.actor_hidden, act_dim, cfg.activation, 0.01)
+        self.bf16 = cfg.bf16
         if init_action is not None:
             # hover thrust, as the MLP actor: without it the drone climbs out at every start
             with torch.no_grad():
@@ -58,12 +59,12 @@ class VisionActor(nn.Module):
         if image.dim() != 3 or tuple(image.shape[1:]) != self.image_shape:
             raise ValueError(f"image: expected [batch, {self.image_shape[0]}, {self.image_shape[1]}], "
                              f"got {list(image.shape)}")
-        return self.encoder(image.unsqueeze(1).to(torch.float32) / 255.0)
+        return run_net(self.encoder, image.unsqueeze(1).to(torch.float32) / 255.0, self.bf16)
 
     def forward(self, obs: torch.Tensor, image: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """obs: the normalized observation [B, D >= state_dim]; image: uint8 [B, H, W]."""
         x = torch.cat([self.embed(image), obs[:, :self.state_dim]], -1)
-        return self.head(x), self.log_std.clamp(min=self.min_log_std).expand(obs.shape[0], -1)
+        return run_net(self.head, x, self.bf16), self.log_std.clamp(min=self.min_log_std).expand(obs.shape[0], -1)
 
     def distribution(self, obs: torch.Tensor, image: torch.Tensor) -> torch.distributions.Normal:
         mean, log_std = self(obs, image)
