@@ -1,4 +1,5 @@
-"""`agileflight experiment run NAME --seeds 0 1 2`: train one row of the results report per seed."""
+"""`agileflight experiment run NAME --seeds 0 1 2`: train one row of the results report per seed;
+`agileflight experiment eval NAME --seeds 0 1 2`: evaluate each seed's checkpoints on both test sets."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -33,6 +34,32 @@ def _run(args) -> int:
     return 0
 
 
+def _eval(args) -> int:
+    from agileflight.cli import main
+    from agileflight.config import ConfigError
+    from agileflight.training.config import load_train_config
+
+    path = _config_path(args.name)
+    if not path.is_file():
+        raise ConfigError(f"experiment {args.name!r}: no file {path} (see configs/experiments/)")
+    base = load_train_config(path).run
+    for seed in args.seeds:
+        ckpts = Path(args.runs_dir) / f"{base}_s{seed}" / "checkpoints"
+        if not (ckpts / "latest.pt").exists():
+            raise FileNotFoundError(f"experiment {args.name!r}, seed {seed}: no checkpoint in {ckpts} "
+                                    f"(agileflight experiment run {args.name} --seeds {seed})")
+        # the checkpoint validation picked (the final one for runs without validation), and the final one
+        picked = ckpts / ("best_val.pt" if (ckpts / "best_val.pt").exists() else "latest.pt")
+        for ckpt, suffix in ((picked, ""), (ckpts / "latest.pt", "_final")):
+            out = Path(args.out) / f"{base}_s{seed}{suffix}.json"
+            print(f"experiment {base}, seed {seed}: {ckpt} -> {out}", flush=True)
+            rc = main(["eval", "--checkpoint", str(ckpt), "--tracks", *args.tracks, "--runs", str(args.runs),
+                       "--seed", str(args.seed), "--json", str(out), "-q"])
+            if rc:
+                return rc
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser("experiment", help="train an experiment (one results row) for several seeds",
                        description="Train configs/experiments/NAME.yaml once per seed, as runs/<run>_s<seed>/; "
@@ -46,3 +73,16 @@ def register(sub) -> None:
     r.add_argument("--runs-dir", default="runs", help="where runs live (default: runs)")
     r.add_argument("-q", "--quiet", action="store_true", help="no per-iteration lines")
     r.set_defaults(func=_run)
+    e = esub.add_parser("eval", help="evaluate each seed's picked and final checkpoints on the test sets",
+                        description="For each seed, the checkpoint validation picked (best_val.pt, else the final "
+                        "one) -> OUT/<run>_s<seed>.json and the final one -> OUT/<run>_s<seed>_final.json, "
+                        "each written by agileflight eval.")
+    e.add_argument("name", help="an experiment in configs/experiments/ or a YAML path")
+    e.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds to evaluate (default: 0)")
+    e.add_argument("--tracks", nargs="+", default=["configs/testset", "configs/testset_oof"],
+                   help="track sets (default: both test sets)")
+    e.add_argument("--runs", type=int, default=25, help="runs per track (default 25)")
+    e.add_argument("--seed", type=int, default=0, help="seed of the start jitter (default 0)")
+    e.add_argument("--out", default="docs/ablations", help="where the JSONs go (default: docs/ablations)")
+    e.add_argument("--runs-dir", default="runs", help="where runs live (default: runs)")
+    e.set_defaults(func=_eval)
