@@ -150,6 +150,81 @@ def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     return lines
 
 
+# The paper's ablation rows (its Tables 2-4 and section "Results"): (experiment, label, paper figure).
+ABLATION_ROWS = (
+    ("generalist_state_paper", "Kalman switching (main)", "S_pw 0.1652, success 69.8 %"),
+    ("generalist_state_spearman", "Spearman switching", "+10.29 % S_pw over never"),
+    ("generalist_state_random_switch", "random switching", "−2.96 % S_pw against never"),
+    ("generalist_state_no_switch", "never switch", "the baseline of the switching rows"),
+    ("generalist_state_uniform_gen", "uniform generator", "S_pw 0.08069 (2.05× below the informed 0.1652)"),
+    ("generalist_state_l2_0", "L2 0", "below 1e-5"),
+    ("generalist_state_l2_1e-4", "L2 1e-4", "below 1e-5 (harmful)"),
+    ("generalist_state_lstm", "LSTM actor", "−13.40 % S_pw against the MLP"),
+    ("eap", "Environment as Policy", "S_pw 0.0222, success 2.4 %"),
+)
+# The paper's directions: row a's in-family S_pw against row b's, and the sign it reports.
+ABLATION_CLAIMS = (
+    ("generalist_state_paper", "generalist_state_no_switch", +1, "Kalman above never (+10.27 %)"),
+    ("generalist_state_spearman", "generalist_state_no_switch", +1, "Spearman above never (+10.29 %)"),
+    ("generalist_state_random_switch", "generalist_state_no_switch", -1, "random below never (−2.96 %)"),
+    ("generalist_state_uniform_gen", "generalist_state_paper", -1, "uniform below informed (2.05×)"),
+    ("generalist_state_l2_0", "generalist_state_paper", -1, "L2 0 below 1e-5"),
+    ("generalist_state_l2_1e-4", "generalist_state_paper", -1, "L2 1e-4 below 1e-5"),
+    ("generalist_state_lstm", "generalist_state_paper", -1, "LSTM below MLP (−13.40 %)"),
+    ("eap", "generalist_state_paper", -1, "EaP far below the generalist"),
+)
+
+
+def _ablation_seeds(name: str) -> list[dict]:
+    """docs/ablations/<name>_s<seed>.json (the validation-picked checkpoint), one per seed."""
+    out = []
+    for p in sorted((ROOT / "docs" / "ablations").glob(f"{name}_s*.json")):
+        if p.stem.removeprefix(f"{name}_s").isdigit():
+            r = json.loads(p.read_text())
+            out.append({Path(x["name"]).name: x for x in r["sets"]} | {"env_steps": r.get("env_steps", 0)})
+    return out
+
+
+def _mean_spread(values: list[float], fmt: str) -> str:
+    if not values:
+        return "-"
+    m = sum(values) / len(values)
+    if len(values) == 1:
+        return f"{m:{fmt}}"
+    return f"{m:{fmt}} ± {(max(values) - min(values)) / 2:{fmt}}"
+
+
+def ablations() -> list[str]:
+    """Every ablation row that has run: both test sets as mean ± half-range over seeds, the paper's figure,
+    and whether the paper's direction holds here (docs/ablations/, written by agileflight experiment eval)."""
+    lines = ["| row | experiment | seeds | in-family S_pw | in-family success | out-of-family S_pw | "
+             "out-of-family success | paper |", "|---|---|---|---|---|---|---|---|"]
+    spw: dict[str, list[float]] = {}
+    missing = []
+    for name, label, paper in ABLATION_ROWS:
+        seeds = _ablation_seeds(name)
+        if not seeds:
+            missing.append(f"`{name}`")
+            continue
+        spw[name] = [s["testset"]["s_pw"] for s in seeds]
+        cells = [_mean_spread([s[k][m] for s in seeds], f) for k in ("testset", "testset_oof")
+                 for m, f in (("s_pw", ".4f"), ("success_rate", ".1%"))]
+        lines.append(f"| {label} | `{name}` | {len(seeds)} | " + " | ".join(cells) + f" | {paper} |")
+    lines += ["", "| the paper's direction | here (in-family S_pw, mean over seeds) | holds |", "|---|---|---|"]
+    for a, b, sign, text in ABLATION_CLAIMS:
+        if a not in spw or b not in spw:
+            lines.append(f"| {text} | not run yet | - |")
+            continue
+        ma, mb = (sum(spw[x]) / len(spw[x]) for x in (a, b))
+        # a difference inside the seeds' spread is no evidence either way
+        spread = max((max(v) - min(v)) / 2 for v in (spw[a], spw[b]))
+        verdict = "within the seeds' spread" if abs(ma - mb) <= spread else ("yes" if (ma - mb) * sign > 0 else "no")
+        lines.append(f"| {text} | {ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %) | {verdict} |")
+    if missing:
+        lines += ["", "Not run yet: " + ", ".join(missing) + "."]
+    return lines
+
+
 def main() -> int:
     evals = sorted(ROOT.glob("models/*/eval_*.json"))
     if not evals:
@@ -209,6 +284,14 @@ def main() -> int:
               "(`python scripts/fine_tune_convergence.py --json docs/fine_tune_convergence.json`: success ≥ 95 % and a "
               "lap within 2 % of the specialist's final training lap; the paper: 23.19 % on average).", "",
               *fine_tuning(results)]
+    lines += ["", "## The paper's ablations", "",
+              "Each row is one config of `configs/experiments/`, trained for 5·10^7 env-steps per seed "
+              "(`agileflight experiment run NAME total_env_steps=5e7 threads=1 validation.every=50 validation.runs=4 "
+              "--seeds 0 1`) and evaluated on the checkpoint its validation set picked "
+              "(`agileflight experiment eval NAME --seeds 0 1`: both test sets, 25 runs per track, seed 0). The paper's "
+              "rows are at 5·10^8 env-steps with 96 environments; here 1024 slots, and half of the training episodes "
+              "start before a random gate (`random_start_gate: 0.5`), which the paper does not describe. A ± is half "
+              "the range over seeds.", "", *ablations()]
     lines += ["", "## Core tracks", "", "Core tracks (fastest lap over successful runs; mean ± std of each run's fastest lap):", "",
               "| model | track set | track | success | fastest lap [s] | mean lap [s] | ± std |", "|---|---|---|---|---|---|---|"]
     for model, tset, t in per_track:
