@@ -1,6 +1,6 @@
-"""Cluster speed: env-steps/s the learner consumes with 1 and 2 workers, beside the in-process trainer.
+"""Cluster speed: env-steps/s the learner consumes with 1, 2 (or more) workers, beside the in-process trainer.
 
-    agileflight bench cluster [--workers 1 2] [--lags 0 1] [key=value ...] [--json]
+    agileflight bench cluster [--workers 1 2] [--lags 0 1] [--worker-cpu FRACTION] [key=value ...] [--json]
     python -m services.bench_cluster ...   (the same)
 
 Every measurement runs fresh processes on this machine, one after the other, interleaved
@@ -12,6 +12,11 @@ starts at the first update that every worker fed); the median over repeats is re
 publish-to-receive latency of rollouts (worker put -> learner callback, median and p90),
 the learner's share of time in updates, decoding and publishing, and the workers' collect
 and wait times per rollout: where the time goes.
+
+With --worker-cpu F every worker runs in a cgroup of its own capped at F of one core
+(services/cpucap.py), so that W workers on this machine behave like W small machines and
+collection is the bound; each cluster row then also gives the ideal rate, W x the 1-worker
+rate of the same lag (when 1 is among --workers), and the efficiency, measured / ideal.
 
 It lives in services/ because it starts the services; `agileflight bench cluster` imports it
 only when it runs.
@@ -28,8 +33,12 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from services.processes import service_env, start_module, stop_processes
+
+if TYPE_CHECKING:
+    from services.cpucap import CpuCap
 
 DEFAULT_CONFIG = "configs/experiments/generalist_state.yaml"
 DEFAULT_OVERRIDES = ["num_envs=256"]
@@ -38,7 +47,11 @@ DEFAULT_OVERRIDES = ["num_envs=256"]
 def add_arguments(p) -> None:
     p.add_argument("--config", default=DEFAULT_CONFIG, help=f"experiment YAML (default: {DEFAULT_CONFIG})")
     p.add_argument("overrides", nargs="*", help=f"key=value overrides (default: {' '.join(DEFAULT_OVERRIDES)})")
-    p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="cluster sizes to measure (default: 1 2)")
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2],
+                   help="cluster sizes to measure, e.g. 1 2 4 8; each must divide num_envs (default: 1 2)")
+    p.add_argument("--worker-cpu", type=fraction, metavar="FRACTION",
+                   help="cap every worker at this share of one core (e.g. 0.15, 15%% of a core) with a cgroup of its "
+                   "own, to emulate one small machine per worker (default: no cap; needs root)")
     p.add_argument("--lags", type=int, nargs="+", default=[0, 1],
                    help="max_policy_lag values (default: 0, synchronous, the cluster's default, and 1)")
     p.add_argument("--iterations", type=int, default=6, help="timed updates per measurement (default: 6)")
@@ -59,6 +72,50 @@ def add_arguments(p) -> None:
 
 
 _OMP_POLICY = [""]  # set by run() from --omp-wait-policy
+
+
+def fraction(text: str) -> float:
+    """--worker-cpu's value: a share of one core, > 0 (above 1: several cores)."""
+    import argparse
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value >= 0.01:  # also NaN; the kernel's shortest quota is 1 % of its period
+        raise argparse.ArgumentTypeError(f"a share of one core of at least 0.01 is needed, got {text!r}")
+    return value
+
+
+def check_workers(workers: list[int], num_envs: int) -> None:
+    """Every cluster size positive and splitting num_envs evenly (each worker gets num_envs / W slots)."""
+    bad = [w for w in workers if w < 1 or num_envs % w]
+    if bad:
+        raise ValueError(f"--workers {' '.join(map(str, workers))}: num_envs={num_envs} does not split evenly over "
+                         f"{', '.join(map(str, bad))} worker(s); pick sizes that divide num_envs (or set num_envs=...)")
+
+
+def add_ideal(rows: list[dict]) -> None:
+    """Cluster rows get ideal_env_steps_per_s (W x the 1-worker rate at the same lag and
+    --learner-threads value, linear scale-out) and efficiency (measured / ideal); None without
+    such a 1-worker row. (The value asked, not the threads chosen: 0 gives W-dependent threads.)"""
+    one = {(r["max_policy_lag"], r["learner_threads_arg"]): r["env_steps_per_s"]
+           for r in rows if r["mode"] == "cluster" and r["workers"] == 1}
+    for r in rows:
+        if r["mode"] != "cluster":
+            continue
+        base = one.get((r["max_policy_lag"], r["learner_threads_arg"]))
+        r["ideal_env_steps_per_s"] = base * r["workers"] if base else None
+        r["efficiency"] = r["env_steps_per_s"] / r["ideal_env_steps_per_s"] if base else None
+
+
+def _close_caps(caps: list[CpuCap]) -> None:
+    """Close every cap; a failure is said, not raised (teardown must not hide the measurement's error)."""
+    for cap in caps:
+        try:
+            cap.close()
+        except OSError as e:
+            print(f"bench cluster: warning: {e}", file=sys.stderr, flush=True)
 
 
 def _env(threads: int | None = None) -> dict:
@@ -119,7 +176,8 @@ def _status(endpoint: str, run: str) -> dict | None:
 
 
 def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, iterations: int, warmup: int,
-                    base: Path, timeout: float, learner_threads: int = 0, worker_nice: int = 5) -> dict:
+                    base: Path, timeout: float, learner_threads: int = 0, worker_nice: int = 5,
+                    worker_cpu: float | None = None) -> dict:
     from agileflight.cluster.run_config import load_cluster_run_config
 
     run = f"bench_w{workers}_lag{lag}_t{learner_threads}"
@@ -131,7 +189,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
     runs, logs = base / "runs", base / f"logs_{run}"
     logs.mkdir(parents=True, exist_ok=True)
-    procs = []
+    procs, caps = [], []
 
     def start(name, module, *argv, threads=None):
         procs.append(start_module(module, argv, log=logs / f"{name}.log", append=False, env=_env(threads)))
@@ -143,8 +201,14 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
         start("learner", "services.learner", *common)
         start("task-manager", "services.task_manager", *common, threads=1)
         for i in range(workers):
+            if worker_cpu:
+                from services.cpucap import CpuCap
+
+                caps.append(CpuCap(worker_cpu))  # before the start: a cap that cannot be made starts nothing
             start(f"worker-{i}", "services.worker", "--router", endpoint, "--run", run, "--envs", str(envs),
                   "--id", f"bench-{i}", "--nice", str(worker_nice), threads=1)
+            if worker_cpu:
+                caps[-1].add(procs[-1].pid)  # at once: its threads and any children follow it
         metrics = runs / run / "metrics.jsonl"
         end = time.monotonic() + timeout
 
@@ -163,7 +227,10 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
             time.sleep(0.5)
         status = _status(endpoint, run) or {}
     finally:
-        stop_processes(procs, grace_s=20.0)
+        try:
+            stop_processes(procs, grace_s=20.0)
+        finally:
+            _close_caps(caps)  # after the processes: nothing left to move out
     learner = status.get("learner") or {}
     timed = lines[1:]
     wall = lines[-1]["time"] - lines[0]["time"]
@@ -187,6 +254,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
         "worker_wait_s": statistics.median(wait) if wait else None,
         "envs_per_worker": envs,
         "learner_threads": lt,
+        "worker_cpu": worker_cpu,
     }
 
 
@@ -226,6 +294,15 @@ def run(args) -> list[dict]:
     # SIGTERM unwinds like Ctrl-C, so that the services a measurement started are stopped
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     cfg = load_cluster_run_config(args.config, overrides)  # the cluster's reading: bad cluster.* overrides fail here
+    try:
+        check_workers(args.workers, cfg.num_envs)
+    except ValueError as e:
+        raise SystemExit(f"bench cluster: {e}") from None
+    if args.worker_cpu:
+        from services.cpucap import available
+
+        if (why := available()) is not None:
+            raise SystemExit(f"bench cluster: --worker-cpu {args.worker_cpu:g}: {why}")
     keep = Path(args.keep) if args.keep else None
     tmp = tempfile.TemporaryDirectory(prefix="bench-cluster-") if keep is None else None
     base = keep or Path(tmp.name)
@@ -233,7 +310,8 @@ def run(args) -> list[dict]:
     say = (lambda *a: None) if args.json else (lambda *a: print(*a, flush=True))
     say(f"bench cluster: {args.config} {' '.join(overrides)}: {cfg.num_envs} envs x {cfg.rollout_steps} steps, "
         f"{cfg.ppo.epochs} epochs; {args.warmup} + {args.iterations} updates, {args.repeats} repeats, {os.cpu_count()} cores, "
-        f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
+        f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}"
+        + (f"; each worker capped at {args.worker_cpu:g} of a core" if args.worker_cpu else ""))
     results: dict[tuple, list[dict]] = {}  # (mode, workers, max_policy_lag, threads) -> repeats
     from agileflight.progress import progress
 
@@ -256,7 +334,8 @@ def run(args) -> list[dict]:
                 for lt in args.learner_threads:
                     for workers in args.workers:
                         r = measure_cluster(args.config, overrides, workers, lag, args.iterations, args.warmup,
-                                            base / f"cluster_{rep}", args.timeout, lt, args.worker_nice)
+                                            base / f"cluster_{rep}", args.timeout, lt, args.worker_nice,
+                                            args.worker_cpu)
                         results.setdefault(("cluster", workers, lag, lt), []).append(r)
                         say(f"  repeat {rep}: cluster {workers} worker{'s' if workers > 1 else ' '} lag {lag}, learner "
                             f"{r['learner_threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
@@ -283,16 +362,19 @@ def run(args) -> list[dict]:
                 row[k] = statistics.median(vals) if vals else None
             row["envs_per_worker"] = rs[0]["envs_per_worker"]
             row["learner_threads"] = rs[0]["learner_threads"]
+            row["learner_threads_arg"] = threads  # the --learner-threads value (0: as `make up` chooses)
+            row["worker_cpu"] = rs[0]["worker_cpu"]  # the cap of each worker, cores (None: uncapped)
             row["lag_histogram"] = rs[-1]["lag_histogram"]
             row["dropped"] = rs[-1]["dropped"]
         rows.append(row)
     for row in rows:
         row["vs_in_process"] = row["env_steps_per_s"] / base_rate if base_rate else None
+    add_ideal(rows)
     codec = codec_figures(args.config, overrides, max(args.workers))
     rows.append({"mode": "codec", "workers": max(args.workers), **codec})
     if not args.json:
-        print(f"\n{'':34}{'env-steps/s':>12} {'vs in-proc':>10} {'update':>7} {'collect s':>9} {'wait s':>7} "
-              f"{'latency ms':>11} {'rollout MB':>10}")
+        print(f"\n{'':34}{'env-steps/s':>12} {'vs in-proc':>10} {'ideal':>9} {'effic.':>6} {'cpu/w':>5} "
+              f"{'update':>7} {'collect s':>9} {'wait s':>7} {'latency ms':>11} {'rollout MB':>10}")
         for r in rows:
             if r["mode"] == "codec":
                 continue
@@ -300,7 +382,9 @@ def run(args) -> list[dict]:
                     else f"cluster {r['workers']}w lag {r['max_policy_lag']}, learner {r['learner_threads']}t")
             f = lambda v, fmt: "-" if v is None else fmt.format(v)  # noqa: E731
             print(f"{name:34}{r['env_steps_per_s']:>12,.0f} {f(r['vs_in_process'], '{:.2f}x'):>10} "
-                  f"{f(r.get('update_frac'), '{:.0%}'):>7} {f(r.get('worker_collect_s'), '{:.2f}'):>9} "
+                  f"{f(r.get('ideal_env_steps_per_s'), '{:,.0f}'):>9} {f(r.get('efficiency'), '{:.0%}'):>6} "
+                  f"{f(r.get('worker_cpu'), '{:g}'):>5} {f(r.get('update_frac'), '{:.0%}'):>7} "
+                  f"{f(r.get('worker_collect_s'), '{:.2f}'):>9} "
                   f"{f(r.get('worker_wait_s'), '{:.2f}'):>7} {f(r.get('latency_ms_median'), '{:.1f}'):>11} "
                   f"{f(r.get('rollout_bytes') and r['rollout_bytes'] / 1e6, '{:.2f}'):>10}")
         print(f"codec ({max(args.workers)} workers' rollout): {codec['rollout_bytes'] / 1e6:.2f} MB, encode "
