@@ -29,7 +29,8 @@ env:                       # the teacher's world (generalist_state_paper.yaml) w
     camera:                # configs/cameras/default.yaml
       width: 84
       height: 84
-      hfov_deg: 90.0
+      hfov_deg: 120.0      # the teacher's flight keeps its next gate in a 90-degree view 66 % of the
+                           # time, in a 120-degree one 78 % (128,000 and 38,400 samples of its flight)
       tilt_deg: 30.0
       near: 0.05
       offset: [0.0, 0.0, 0.0]
@@ -48,7 +49,7 @@ ppo:                       # the student's network (and a PPO to fine-tune it wi
     init_std: 0.5
 dagger:
   beta_start: 1.0
-  beta_decay: 0.5
+  beta_decay: 0.8          # the teacher guides the first ~20 iterations (beta < 0.01 from iteration 21)
   beta_min: 0.0
   replay_iterations: 8     # 102,400 samples, 720 MB of images
   gradient_steps: 100
