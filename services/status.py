@@ -136,6 +136,8 @@ def render(s: dict):
         t.add_row("version", str(L["version"]), "env steps", f"{L['env_steps']:,} / {L['total_env_steps']:,}"
                   + ("  [green]finished[/]" if L.get("finished") else ""))
         t.add_row("steps/s", f"{L['env_steps_per_s']:,.0f}", "max policy lag", str(L.get("max_policy_lag")))
+        # a new id means the learner restarted: rollouts acted with the old one's weights are dropped
+        t.add_row("learner life", str(L.get("learner_life", "-")), "", "")
         lo = L.get("losses") or {}
         t.add_row("policy loss", _f(lo.get("policy_loss")), "value loss", _f(lo.get("value_loss")))
         t.add_row("approx KL", _f(lo.get("approx_kl")), "lr / action std", f"{_f(lo.get('lr'))} / {_f(lo.get('action_std'))}")
