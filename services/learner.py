@@ -97,7 +97,7 @@ class LearnerLoop:
         self.session = session
         self.declared = declared
         self.keys = Keys(cfg.run)
-        self.limits = wire.Limits(max_bytes=self.cluster_cfg.max_message_bytes, steps=cfg.rollout_steps)
+        self.limits = wire.run_limits(cfg)  # with the optional rollout fields of this run's actor
         self.drops = wire.DropCounter("rollout", interval=self.cluster_cfg.warn_every_s, logger=log)
         self.query_drops = wire.DropCounter("query", interval=self.cluster_cfg.warn_every_s, logger=log)
         self.query_lock = threading.Lock()  # queries are answered on Zenoh's threads

@@ -170,8 +170,7 @@ class WorkerLoop:
         cluster_cfg = cfg.cluster
         self.slots = self.args.envs or cluster_cfg.slots_per_worker(cfg.num_envs)
         self.core = ActorCore(cfg, self.slots, seed=worker_seed(cfg.seed, self.ident), device=cfg.device)
-        self.limits = self.wire.Limits(max_bytes=cluster_cfg.max_message_bytes, steps=cfg.rollout_steps,
-                                       max_gates=cfg.env.max_gates)
+        self.limits = self.wire.run_limits(cfg)
         self.actor_shapes = self.core.actor_shapes()
         self.drops = self.wire.DropCounter("message", interval=cluster_cfg.warn_every_s, logger=self.log)
 
@@ -302,6 +301,12 @@ class WorkerLoop:
                                       {"dropped": self.drops.total, "rollout_bytes": len(data), **timing,
                                        **{f"dropped.{k}": v for k, v in self.drops.counts.items()}})
         t1 = time.perf_counter()
+        if len(data) > self.limits.max_bytes:  # the learner would drop it unread
+            self.log.error("rollout %d is %d bytes (%.1f MiB), more than cluster.max_message_mb (%d bytes): not "
+                           "sent; raise cluster.max_message_mb or give this worker fewer slots (--envs)", collected.seq,
+                           len(data), len(data) / 2**20, self.limits.max_bytes)
+            self.returns_publisher.put(returns)
+            return
         self.rollout_publisher.put(data)
         self.returns_publisher.put(returns)
         timing["encode_s"] = t1 - t0

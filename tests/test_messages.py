@@ -90,6 +90,39 @@ def test_rollout_round_trip():
     assert (msg.rollout.obs == before + 1).all()
 
 
+def test_rollout_optional_fields_round_trip_and_must_fit_the_receiver():
+    """An LSTM rollout's hidden_h/hidden_c/starts and a CNN rollout's images travel only when
+    set, and only to a receiver whose Limits ask for them (kind "actor" otherwise)."""
+    H, img = 6, (8, 10)
+    r = make_rollout()
+    plain = rollout_bytes(rollout=r)
+    r.hidden = (torch.randn(N, H), torch.randn(N, H))
+    r.starts = torch.zeros(T, N, dtype=torch.bool)
+    r.starts[0] = True
+    r.starts[3, 1] = True  # after the truncation at step 2 of slot 1
+    r.starts[4, 0] = True  # after the termination at step 3 of slot 0
+    r.images = torch.randint(0, 256, (T, N, *img), dtype=torch.uint8)
+    data = rollout_bytes(rollout=r)
+    assert not {"hidden_h", "hidden_c", "starts", "images"} & set(msgpack.unpackb(plain, raw=False))  # MLP: none
+    assert len(data) - len(plain) > T * N * img[0] * img[1]
+    both = M.Limits(steps=T, hidden=H, image=img)
+    got = rollout_of(M.decode_rollout(data, both).rollout)
+    assert torch.equal(got.hidden[0], r.hidden[0]) and torch.equal(got.hidden[1], r.hidden[1])
+    assert torch.equal(got.starts, r.starts) and got.images.dtype == torch.uint8 and torch.equal(got.images, r.images)
+    joined = Rollout.cat([got, got])
+    assert joined.hidden[0].shape == (2 * N, H) and joined.images.shape == (T, 2 * N, *img)
+    rejects("actor", data, limits=M.Limits(steps=T))  # an MLP receiver takes neither
+    rejects("actor", data, limits=M.Limits(steps=T, image=img))
+    rejects("actor", data, limits=M.Limits(steps=T, hidden=H))
+    rejects("actor", plain, limits=both)
+    rejects("shape", data, limits=M.Limits(steps=T, hidden=H + 1, image=img))
+    rejects("shape", data, limits=M.Limits(steps=T, hidden=H, image=(img[1], img[0])))
+    late = mutate(data, lambda m: m.update(starts=arr(np.zeros((T, N), np.bool_))))
+    assert "start" in rejects("range", late, limits=both)
+    rejects("dtype", mutate(data, lambda m: m.update(images=arr(np.zeros((T, N, *img), np.int32)))), limits=both)
+    assert "cluster.max_message_mb" in rejects("size", data, limits=M.Limits(max_bytes=len(data) - 1))
+
+
 def test_weights_round_trip_loads_into_an_actor():
     cfg = PPOConfig(network=NetworkConfig(actor_hidden=[8], critic_hidden=[8]))
     src, dst = PPO(D, A, cfg), PPO(D, A, cfg)

@@ -7,6 +7,16 @@ log-probabilities and the acting policy version, each slot's cumulative rollout 
 task manager's input, as in the in-process trainer) and the finished episodes. The services
 layer (services/worker.py) only moves these in and out of messages.
 
+Actors: the PPO is built as the trainer's (`make_ppo`): an MLP, LSTM or CNN actor as the
+config says. An LSTM actor's memory (its state (h, c) and which slots begin an episode at the
+next step) is carried from one rollout to the next, as the trainer's: zero state and every
+slot a start when the slots first get tracks, a start for every slot that gets a new track
+(`assign`); new weights do not reset it. Its rollouts carry the state at their start and the
+starts; a CNN actor's carry the images it acted on (agileflight.cluster.wire: with
+84 x 84 images, 7 KiB per slot-step, a rollout of 100 steps of 128 slots is 92.7 MB (88.4 MiB),
+which `cluster.max_message_mb` must allow: `rollout_bytes()` estimates it and the core refuses
+to start, a ConfigError naming that setting, when it does not fit).
+
 Slots: the task manager numbers slots across the cluster; a worker holds `num_slots` of them,
 local index j <-> global slot `slots[j]`, each with the task id of its current track (echoed
 with its return so that a value earned on a track that was switched meanwhile is dropped).
@@ -38,8 +48,10 @@ import numpy as np
 import torch
 
 from agileflight.cluster.run_config import ClusterRunConfig
-from agileflight.envs.racing import RacingEnv
-from agileflight.rl.ppo import PPO, Rollout
+from agileflight.config import ConfigError
+from agileflight.envs.racing import RacingEnv, initial_action
+from agileflight.eval.evaluate import make_ppo
+from agileflight.rl.ppo import Rollout
 from agileflight.tracks.track import Track
 from agileflight.training.rollout import EpisodeStats, collect
 
@@ -98,8 +110,35 @@ class ActorCore:
         if self.num_slots < 1:
             raise ValueError(f"a worker needs at least one slot, got {self.num_slots}")
         torch.manual_seed(self.seed)
-        self.ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, self.cfg.ppo, self.device)
+        # as the trainer's (the initial weights are replaced by the learner's before acting)
+        self.ppo = make_ppo(self.cfg.ppo, self.cfg.env, self.device, initial_action(self.cfg.env))
         self.obs: torch.Tensor | None = None
+        # an LSTM actor's (state, episode-start mask [N] bool) between rollouts; set when the
+        # slots first get tracks
+        self.memory: tuple | None = None
+        limit = self.cfg.cluster.max_message_bytes
+        if self.rollout_bytes() > limit:
+            raise ConfigError(
+                f"cluster.max_message_mb: a rollout of this worker ({self.num_slots} slots x {self.cfg.rollout_steps} "
+                f"steps{', with images' if self.ppo.vision else ''}) is about {self.rollout_bytes() / 2**20:.1f} MiB, "
+                f"more than the limit of {limit / 2**20:g} MiB: raise cluster.max_message_mb, or give the worker "
+                "fewer slots (--envs, cluster.envs_per_worker) or the run fewer rollout_steps")
+
+    def rollout_bytes(self) -> int:
+        """About the bytes of one rollout message of this worker (without truncations and
+        finished episodes): per slot-step the observation, action, log-prob, reward and done
+        flags, an LSTM's start flag, a CNN's H x W image; per slot the last observation and an
+        LSTM's (h, c)."""
+        T, N, D, A = self.cfg.rollout_steps, self.num_slots, RacingEnv.obs_dim, RacingEnv.act_dim
+        per_step = 4 * (D + A + 2) + 2
+        per_slot = 4 * D + 16
+        if self.ppo.recurrent:
+            per_step += 1
+            per_slot += 2 * 4 * self.ppo.actor.hidden
+        if self.ppo.vision:
+            cam = self.cfg.env.image.camera
+            per_step += cam.height * cam.width
+        return T * N * per_step + N * per_slot + 4096
 
     # ------------------------------------------------------------------ weights
     @property
@@ -186,7 +225,8 @@ class ActorCore:
 
     def assign(self, slots, task_ids, tracks: list[Track], full: bool) -> int:
         """Take tracks for slots. full: these are all our slots (first assignment, or the task
-        manager reassigned us). Returns how many slots changed; slots not ours are ignored."""
+        manager reassigned us). Returns how many slots changed; slots not ours are ignored.
+        A slot with a new track begins a new episode: an LSTM actor's start flag is set."""
         slots = np.asarray(slots, np.int64)
         task_ids = np.asarray(task_ids, np.int64)
         if full:
@@ -196,9 +236,13 @@ class ActorCore:
             if self.env is None:
                 self.env = RacingEnv(self.cfg.env, list(tracks), self.device, seed=self.seed)
                 self.obs = self.env.reset()
+                if self.ppo.recurrent:  # every slot was just reset: zero state, all starts
+                    self.memory = (self.ppo.initial_state(self.num_slots), torch.ones(self.num_slots, dtype=torch.bool))
             else:
                 self.env.set_tracks(list(range(self.num_slots)), list(tracks))
                 self.obs = self.env.observation()
+                if self.memory is not None:
+                    self.memory[1][:] = True  # new tracks are new episodes
             return len(slots)
         if self.env is None:
             raise ValueError("a partial assignment before the first full one")
@@ -215,17 +259,21 @@ class ActorCore:
         if local:
             self.env.set_tracks(local, new_tracks)
             self.obs = self.env.observation()
+            if self.memory is not None:
+                self.memory[1][local] = True  # a new track is a new episode
         return len(local)
 
     # ------------------------------------------------------------------ acting
     def collect(self) -> Collected:
-        """One rollout of cfg.rollout_steps from every slot with the current actor."""
+        """One rollout of cfg.rollout_steps from every slot with the current actor (an LSTM's
+        memory carried on from the last one; a CNN's images kept in the rollout)."""
         if not self.ready:
             raise RuntimeError("collect() before weights and tracks arrived")
         t0 = time.perf_counter()
         stats = EpisodeStats()
         task_ids = self.task_ids.copy()
-        rollout, self.obs, _ = collect(self.env, self.ppo, self.obs, self.cfg.rollout_steps, stats)
+        rollout, self.obs, self.memory = collect(self.env, self.ppo, self.obs, self.cfg.rollout_steps, stats,
+                                                 self.memory)
         returns = rollout.rewards.sum(0).to(torch.float64).numpy()
         self.rollouts_this_version += 1
         self.seq += 1

@@ -15,8 +15,11 @@ When is a batch complete (`ready`)?
 - the oldest rollout in it waited `batch_timeout_s` (a worker stopped delivering).
 
 A rollout arrives as the wire's arrays (`RolloutArrays`); `offer` makes the learner's
-`Rollout` of it. Then `update()` joins the batch (Rollout.cat), runs PPO.update, and writes
-one metrics line.
+`Rollout` of it, with the LSTM actor's state and episode starts or the CNN actor's images
+(the learner has no env: the workers send what their actor acted on). The PPO is built as
+the trainer's (`make_ppo`), so that a checkpoint's actor is the same in both; a rollout that
+does not carry what this actor needs is refused (MessageError "actor") before the batch.
+Then `update()` joins the batch (Rollout.cat), runs PPO.update, and writes one metrics line.
 
 `step()` is one turn of the service's loop once the rollouts that arrived are offered: when
 the batch is complete it says what the update takes (taken/1, with max_policy_lag > 0),
@@ -44,9 +47,10 @@ import torch
 import yaml
 
 from agileflight.cluster.run_config import ClusterRunConfig
-from agileflight.cluster.wire import RolloutArrays, check_version
+from agileflight.cluster.wire import MessageError, RolloutArrays, check_version
 from agileflight.config import to_dict
-from agileflight.envs.racing import RacingEnv, initial_action
+from agileflight.envs.racing import initial_action
+from agileflight.eval.evaluate import make_ppo
 from agileflight.metrics_log import MetricsLog
 from agileflight.rl.checkpoint import CheckpointStore, load_checkpoint
 from agileflight.rl.ppo import PPO, Rollout
@@ -58,8 +62,42 @@ from agileflight.training.validate import ValidationSchedule
 def rollout_of(a: RolloutArrays) -> Rollout:
     """The learner's Rollout of one from the wire; the tensors share the decoded arrays."""
     t = torch.from_numpy
+    opt = lambda x: None if x is None else t(x)  # noqa: E731
     return Rollout(t(a.obs), t(a.actions), t(a.logp), t(a.rewards), t(a.terminated), t(a.truncated),
-                   t(a.last_obs), t(a.trunc_t), t(a.trunc_n), t(a.trunc_obs), a.version)
+                   t(a.last_obs), t(a.trunc_t), t(a.trunc_n), t(a.trunc_obs), a.version,
+                   hidden=None if a.hidden_h is None else (t(a.hidden_h), t(a.hidden_c)),
+                   starts=opt(a.starts), images=opt(a.images))
+
+
+def check_fits(ppo: PPO, a: RolloutArrays) -> None:
+    """A rollout carries exactly what `ppo`'s actor needs: an LSTM's state (h, c) [N, H] and
+    episode starts [T, N], a CNN's images [T, N, H, W] uint8; an MLP's neither. MessageError
+    ("actor" when a field is missing or extra, "shape"/"dtype" when it is wrong) otherwise."""
+    T, N = a.obs.shape[:2]
+    recurrent = a.hidden_h is not None or a.hidden_c is not None or a.starts is not None
+    if ppo.recurrent:
+        if a.hidden_h is None or a.hidden_c is None or a.starts is None:
+            raise MessageError("actor", "rollout without hidden_h/hidden_c/starts: the learner's actor is an LSTM")
+        H = ppo.actor.hidden
+        for k, x, shape, dtype in (("hidden_h", a.hidden_h, (N, H), np.float32),
+                                   ("hidden_c", a.hidden_c, (N, H), np.float32),
+                                   ("starts", a.starts, (T, N), np.bool_)):
+            if x.shape != shape:
+                raise MessageError("shape", f"{k}: shape {list(x.shape)}, expected {list(shape)}")
+            if x.dtype != dtype:
+                raise MessageError("dtype", f"{k}: dtype {x.dtype}, expected {np.dtype(dtype)}")
+    elif recurrent:
+        raise MessageError("actor", "rollout with hidden_h/hidden_c/starts: the learner's actor is not recurrent")
+    if ppo.vision:
+        if a.images is None:
+            raise MessageError("actor", "rollout without images: the learner's actor is a CNN")
+        if a.images.dtype != np.uint8:
+            raise MessageError("dtype", f"images: dtype {a.images.dtype}, expected uint8")
+        shape = (T, N, *ppo.actor.image_shape)
+        if a.images.shape != shape:
+            raise MessageError("shape", f"images: shape {list(a.images.shape)}, expected {list(shape)}")
+    elif a.images is not None:
+        raise MessageError("actor", "rollout with images: the learner's actor is not a CNN")
 
 
 @dataclass
@@ -88,7 +126,8 @@ class LearnerCore:
         self.dir = Path(run_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.store = CheckpointStore(self.dir / "checkpoints", keep=cfg.keep_checkpoints)
-        self.ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, cfg.ppo, cfg.device, initial_action(cfg.env))
+        # as the trainer: a CNN actor gets the camera's image shape and its state size
+        self.ppo = make_ppo(cfg.ppo, cfg.env, cfg.device, initial_action(cfg.env))
         self.learner_life = uuid.uuid4().hex[:12]  # this process's id: rollouts acted by another's weights are dropped
         self.env_steps = 0
         self.iteration = 0
@@ -185,7 +224,10 @@ class LearnerCore:
     def offer(self, msg) -> str:
         """Take a decoded rollout (wire.RolloutMessage): 'accepted', or why it was dropped
         ('stale': older than max_policy_lag, 'other_life': acted by the weights of another
-        learner life, 'done': training is finished). A version from the future raises MessageError."""
+        learner life, 'done': training is finished). A version from the future, or a rollout
+        whose fields do not fit this learner's actor (`check_fits`), raises MessageError; the
+        latter before anything is counted."""
+        check_fits(self.ppo, msg.rollout)
         now = time.time()
         self.rollouts_in += 1
         seen = self.per_worker.setdefault(msg.worker, {"rollouts": 0, "accepted": 0, "last_seen": now, "timing": {}})

@@ -9,6 +9,16 @@ large), that indices are in range and that names are sane. Anything wrong raises
 message and count it in a `DropCounter`, which warns at most once per interval per kind:
 no message can crash a service or reach the optimizer.
 
+Actors: a rollout of an LSTM actor also carries the actor's state as the rollout starts
+(`hidden_h`, `hidden_c` float32 [N, H]) and the episode starts (`starts` bool [T, N]); one of
+a CNN actor the images it acted on (`images` uint8 [T, N, H, W], the run's camera). An MLP
+rollout has none of these fields. What the receiver's actor needs is in its `Limits`
+(`hidden`, `image`; `run_limits(cfg)`): a rollout whose fields do not fit it is an "actor"
+error. Sizes: the images dominate a vision rollout, T x N x H x W bytes: 100 steps of 128
+slots at 84 x 84 are 90.3 MB of images, 92.7 MB (88.4 MiB) per message, which
+`cluster.max_message_mb` (default 512) must allow; an MLP rollout of the same slots is 2.4 MB,
+an LSTM one (H = 128) 2.55 MB.
+
 Versions: a rollout carries the policy version that acted and the learner life whose weights
 acted (`learner_life`: the id of one learner process, drawn at its start); `check_version`
 rejects a version from the future. How old a sample may be is the learner's decision
@@ -44,7 +54,7 @@ import msgpack
 import numpy as np
 
 __all__ = [
-    "MessageError", "Limits", "DropCounter", "KINDS", "SCHEMAS",
+    "MessageError", "Limits", "run_limits", "DropCounter", "KINDS", "SCHEMAS",
     "pack", "unpack", "check_version", "check_name",
     "RolloutArrays", "RolloutMessage", "ReturnsMessage", "WeightsMessage", "AssignMessage",
     "encode_rollout", "decode_rollout", "encode_returns", "decode_returns",
@@ -58,8 +68,10 @@ log = logging.getLogger("agileflight.cluster.wire")
 
 # Why a message was dropped (the counters in `agileflight status`).
 # "other_life": acted by the weights of another learner life (a previous learner process).
+# "actor": a rollout whose optional fields do not fit the receiver's actor (an LSTM learner
+# sent one without the recurrent state, a CNN learner one without images, an MLP one with them).
 KINDS = ("size", "garbage", "schema", "field", "dtype", "shape", "nonfinite", "range",
-         "version", "stale", "other_life", "owner")
+         "version", "stale", "other_life", "owner", "actor")
 
 SCHEMAS = ("rollout/1", "returns/1", "weights/1", "taken/1", "assign/1", "hello/1", "config/1",
            "learner_status/1", "tm_status/1", "checkpoint/1", "error/1")
@@ -91,6 +103,19 @@ class Limits:
     max_abs: float = 1e6  # |x| above this in a rollout's floats is absurd
     max_gates: int = 64  # gates of one track
     max_slots: int = 1 << 20
+    hidden: int = 0  # the receiver's LSTM state size: its rollouts carry hidden_h/c and starts (0: not recurrent)
+    image: tuple[int, int] | None = None  # (H, W) of a CNN actor's images: its rollouts carry them (None: no images)
+
+
+def run_limits(cfg, max_bytes: int | None = None) -> Limits:
+    """What the services of a run (a ClusterRunConfig) accept: its message size, rollout
+    length and gates, and the optional rollout fields its actor needs."""
+    net = cfg.ppo.network
+    cam = cfg.env.image.camera
+    return Limits(max_bytes=cfg.cluster.max_message_bytes if max_bytes is None else max_bytes,
+                  steps=cfg.rollout_steps, max_gates=cfg.env.max_gates,
+                  hidden=net.lstm_hidden if net.actor == "lstm" else 0,
+                  image=(cam.height, cam.width) if net.actor == "cnn" else None)
 
 
 # ------------------------------------------------------------------------------ framing
@@ -122,7 +147,7 @@ def unpack(data: bytes | bytearray | memoryview, schema: str | tuple[str, ...], 
     limits = limits or Limits()
     n = len(data)
     if n > limits.max_bytes:
-        raise MessageError("size", f"{n} bytes is more than the limit of {limits.max_bytes}")
+        raise MessageError("size", f"{n} bytes is more than the limit of {limits.max_bytes} (cluster.max_message_mb)")
     if n == 0:
         raise MessageError("garbage", "empty message")
     try:
@@ -265,6 +290,15 @@ class RolloutArrays:
     trunc_n: np.ndarray  # [K] int64
     trunc_obs: np.ndarray  # [K, D] float32
     version: int  # policy version that acted
+    hidden_h: np.ndarray | None = None  # LSTM actor: [N, H] float32, h as the rollout starts
+    hidden_c: np.ndarray | None = None  # LSTM actor: [N, H] float32, c as the rollout starts
+    starts: np.ndarray | None = None  # LSTM actor: [T, N] bool, the steps that begin an episode
+    images: np.ndarray | None = None  # CNN actor: [T, N, H, W] uint8, the image beside obs[t]
+
+    @property
+    def hidden(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(h, c) as Rollout.hidden, or None."""
+        return None if self.hidden_h is None else (self.hidden_h, self.hidden_c)
 
 
 @dataclass
@@ -292,9 +326,23 @@ def episodes_to_arrays(returns, gates, laps, crashed, success, lap_times) -> dic
 def encode_rollout(rollout, worker: str, seq: int, learner_life: str, slots, task_ids,
                    episodes: Mapping[str, Any] | None = None, timing: Mapping[str, float] | None = None,
                    sent_at: float | None = None) -> bytes:
-    """`rollout`: anything with RolloutArrays' attributes (numpy arrays or torch tensors)."""
+    """`rollout`: anything with RolloutArrays' attributes (numpy arrays or torch tensors). The
+    optional fields travel only when set: `hidden` (h, c) and `starts` of an LSTM actor,
+    `images` (uint8) of a CNN actor; an MLP rollout has none."""
     r = rollout
     ep = dict(episodes or episodes_to_arrays([], [], [], [], [], []))
+    extra = {}
+    hidden = getattr(r, "hidden", None)
+    if hidden is not None:
+        extra["hidden_h"] = _array(_np(hidden[0]).astype(np.float32))
+        extra["hidden_c"] = _array(_np(hidden[1]).astype(np.float32))
+    if getattr(r, "starts", None) is not None:
+        extra["starts"] = _array(_np(r.starts).astype(np.bool_))
+    if getattr(r, "images", None) is not None:
+        images = _np(r.images)
+        if images.dtype != np.uint8:
+            raise ValueError(f"images: a rollout's images are uint8, got {images.dtype}")
+        extra["images"] = _array(images)
     return pack("rollout/1", {
         "worker": worker, "seq": int(seq), "version": int(r.version), "learner_life": learner_life,
         "sent_at": float(time.time() if sent_at is None else sent_at),
@@ -306,7 +354,11 @@ def encode_rollout(rollout, worker: str, seq: int, learner_life: str, slots, tas
         "trunc_obs": _array(_np(r.trunc_obs)),
         "episodes": {k: _array(_np(v)) for k, v in ep.items()},
         "timing": {str(k): float(v) for k, v in (timing or {}).items()},
+        **extra,
     })
+
+
+_RECURRENT_FIELDS = ("hidden_h", "hidden_c", "starts")
 
 
 def decode_rollout(data: bytes, limits: Limits | None = None) -> RolloutMessage:
@@ -314,7 +366,9 @@ def decode_rollout(data: bytes, limits: Limits | None = None) -> RolloutMessage:
     m = unpack(data, "rollout/1", limits)
     arrays = ("slots", "task_ids", "obs", "actions", "logp", "rewards", "terminated", "truncated",
               "last_obs", "trunc_t", "trunc_n", "trunc_obs")
-    _fields(m, ("worker", "seq", "version", "learner_life", "sent_at", "episodes", "timing") + arrays)
+    _fields(m, ("worker", "seq", "version", "learner_life", "sent_at", "episodes", "timing") + arrays,
+            _RECURRENT_FIELDS + ("images",))
+    _fits_actor(m, limits)
     worker = check_name(m["worker"])
     seq, version = _int(m, "seq"), _int(m, "version")
     learner_life = _str(m, "learner_life", 64)
@@ -365,8 +419,40 @@ def decode_rollout(data: bytes, limits: Limits | None = None) -> RolloutMessage:
     episodes = _decode_episodes(_map(m, "episodes"))
     timing = _decode_floats(_map(m, "timing"), "timing")
     roll = RolloutArrays(obs, act, logp, rew, term, trunc, last, tt, tn, to, version)
+    if limits.hidden:
+        roll.hidden_h = _get_array(m, "hidden_h", ("float32",), 2, max_abs=big)
+        _shape(roll.hidden_h, "hidden_h", (N, limits.hidden))
+        roll.hidden_c = _get_array(m, "hidden_c", ("float32",), 2, max_abs=big)
+        _shape(roll.hidden_c, "hidden_c", (N, limits.hidden))
+        roll.starts = _get_array(m, "starts", ("bool",), 2)
+        _shape(roll.starts, "starts", (T, N))
+        # the env resets a slot whose episode ended: the next step begins one (a new track may
+        # also start one, at any step, so only this direction is checked)
+        if bool(((term | trunc)[:-1] & ~roll.starts[1:]).any()):
+            raise MessageError("range", "starts: a step after an episode's end is not marked as a start")
+    if limits.image is not None:
+        roll.images = _get_array(m, "images", ("uint8",), 4)
+        _shape(roll.images, "images", (T, N, *limits.image))
     return RolloutMessage(worker, seq, version, learner_life, sent_at, slots, task_ids, roll, episodes, timing,
                           len(data))
+
+
+def _fits_actor(m: dict, limits: Limits) -> None:
+    """The optional fields are exactly those of the receiver's actor (kind "actor")."""
+    has = {k for k in _RECURRENT_FIELDS + ("images",) if k in m}
+    if limits.hidden:
+        missing = [k for k in _RECURRENT_FIELDS if k not in has]
+        if missing:
+            raise MessageError("actor", f"rollout without {'/'.join(missing)}: this learner's actor is an LSTM, "
+                               "its rollouts carry its state (hidden_h, hidden_c) and the episode starts")
+    elif has & set(_RECURRENT_FIELDS):
+        raise MessageError("actor", f"rollout with {'/'.join(sorted(has & set(_RECURRENT_FIELDS)))}: "
+                           "this learner's actor is not recurrent")
+    if limits.image is not None and "images" not in has:
+        raise MessageError("actor", "rollout without images: this learner's actor is a CNN, its rollouts carry "
+                           f"the uint8 images [T, N, {limits.image[0]}, {limits.image[1]}] it acted on")
+    if limits.image is None and "images" in has:
+        raise MessageError("actor", "rollout with images: this learner's actor is not a CNN")
 
 
 def _decode_episodes(ep: dict) -> dict:
