@@ -216,9 +216,14 @@ def ablations() -> list[str]:
             lines.append(f"| {text} | not run yet | - |")
             continue
         ma, mb = (sum(spw[x]) / len(spw[x]) for x in (a, b))
-        # a difference inside the seeds' spread is no evidence either way
+        # a difference inside the seeds' spread is no evidence either way, nor is one seed
         spread = max((max(v) - min(v)) / 2 for v in (spw[a], spw[b]))
-        verdict = "within the seeds' spread" if abs(ma - mb) <= spread else ("yes" if (ma - mb) * sign > 0 else "no")
+        if min(len(spw[a]), len(spw[b])) < 2:
+            verdict = "not yet: one seed"
+        elif abs(ma - mb) <= spread:
+            verdict = "within the seeds' spread"
+        else:
+            verdict = "yes" if (ma - mb) * sign > 0 else "no"
         lines.append(f"| {text} | {ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %) | {verdict} |")
     if missing:
         lines += ["", "Not run yet: " + ", ".join(missing) + "."]
@@ -290,8 +295,10 @@ def main() -> int:
               "--seeds 0 1`) and evaluated on the checkpoint its validation set picked "
               "(`agileflight experiment eval NAME --seeds 0 1`: both test sets, 25 runs per track, seed 0). The paper's "
               "rows are at 5·10^8 env-steps with 96 environments; here 1024 slots, and half of the training episodes "
-              "start before a random gate (`random_start_gate: 0.5`), which the paper does not describe. A ± is half "
-              "the range over seeds.", "", *ablations()]
+              "start before a random gate (`random_start_gate: 0.5`), which the paper does not describe. With 1024 slots "
+              "the run that never switches still trains on 1024 different tracks, ten times the paper's 96: the "
+              "switching rules have less to add here. Spearman's window is 100 iterations, not the paper's 600: a "
+              "5·10^7 run has about 490. A ± is half the range over seeds.", "", *ablations()]
     lines += ["", "## Core tracks", "", "Core tracks (fastest lap over successful runs; mean ± std of each run's fastest lap):", "",
               "| model | track set | track | success | fastest lap [s] | mean lap [s] | ± std |", "|---|---|---|---|---|---|---|"]
     for model, tset, t in per_track:
