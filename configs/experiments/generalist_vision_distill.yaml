@@ -1,16 +1,21 @@
-# The vision-based generalist by teacher-student distillation (DAgger): the state generalist
-# (--teacher, e.g. models/generalist_state/model.pt) labels every state the student visits
-# with its deterministic action; the student, the CNN actor of generalist_vision_ppo.yaml
-# (84 x 84 image of the next three gates beside R~, v, omega), regresses its mean action on
-# the last iterations' samples. The student flies the teacher's action with probability
-# beta = 0.5^iteration (per slot and step): the first iteration is the teacher's flight.
+# The vision-based generalist by teacher-student distillation (DAgger): a state generalist
+# (--teacher) labels every state the student visits with its deterministic action; the
+# student, the CNN actor of generalist_vision_ppo.yaml (84 x 84 image of the next three gates
+# beside R~, v, omega and its previous action), regresses its mean action on the last
+# iterations' samples. The student flies the teacher's action with probability
+# beta = 0.8^iteration (per slot and step): the first iteration is the teacher's flight.
+# The teacher is the generalist trained with random start poses (models/generalist_state_any_start/):
+# the student's own flight leaves the teacher's path at once, and that teacher has flown from
+# off-path poses. The dataset keeps 40 iterations: with 8, students of either teacher passed
+# 1.5-1.8 gates per episode after 15-20 iterations; with 40 and this teacher, 3.7 after 78.
 # Tracks from the teacher's own distribution (the paper's spline generator), never a test
 # track, switched at random so that the dataset keeps covering new layouts.
-# Reproduce: agileflight distill --teacher models/generalist_state/model.pt \
+# Reproduce: agileflight distill --teacher models/generalist_state_any_start/model.pt \
 #              --config configs/experiments/generalist_vision_distill.yaml threads=1
-# The checkpoints read as training checkpoints: agileflight eval --checkpoint
-#   runs/generalist_vision_distill/checkpoints/latest.pt --tracks configs/testset
+# (continue a stopped run with --resume). The checkpoints read as training checkpoints:
+#   agileflight eval --checkpoint runs/generalist_vision_distill/checkpoints/latest.pt --tracks configs/testset
 run: generalist_vision_distill
+teacher: models/generalist_state_any_start/model.pt
 seed: 0
 num_envs: 128
 rollout_steps: 100
@@ -51,7 +56,7 @@ dagger:
   beta_start: 1.0
   beta_decay: 0.8          # the teacher guides the first ~20 iterations (beta < 0.01 from iteration 21)
   beta_min: 0.0
-  replay_iterations: 8     # 102,400 samples, 720 MB of images
+  replay_iterations: 40    # 512,000 samples, 3.6 GB of images: the teacher-guided early flight stays in
   gradient_steps: 100
   minibatch: 512
   lr: 3.0e-4
