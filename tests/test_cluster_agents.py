@@ -17,6 +17,7 @@ from agileflight.config import ConfigError
 from agileflight.tracks.library import load_library_track
 
 from procs import CLUSTER_CONFIG as CONFIG
+from test_messages import arr, mutate
 
 SLOTS = 3
 LSTM = ("ppo.network.actor=lstm", "ppo.network.lstm_hidden=16", "ppo.bptt=5", "rollout_steps=10",
@@ -47,17 +48,6 @@ def encode(collected, actor: ActorCore) -> bytes:
     ep = M.episodes_to_arrays(e.returns, e.gates, e.laps, e.crashed, e.success, e.best)
     return M.encode_rollout(collected.rollout, "w", collected.seq, actor.learner_life, collected.slots,
                             collected.task_ids, ep, {"collect_s": collected.collect_s})
-
-
-def mutate(data: bytes, fn) -> bytes:
-    m = msgpack.unpackb(data, raw=False)
-    fn(m)
-    return msgpack.packb(m, use_bin_type=True)
-
-
-def arr(a) -> dict:
-    a = np.ascontiguousarray(a)
-    return {"dtype": a.dtype.name, "shape": list(a.shape), "bytes": a.tobytes()}
 
 
 def refused(data: bytes, limits: M.Limits) -> str:

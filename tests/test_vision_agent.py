@@ -162,16 +162,21 @@ def test_a_dagger_iteration_lowers_the_imitation_loss_on_its_data():
     assert share == 1.0
 
 
-def test_distilled_and_ppo_vision_checkpoints_fly_in_eval(tmp_path):
+def tiny_distillation(tmp_path, gradient_steps: int = 2, **kw) -> DistillConfig:
+    """A distillation of teacher_ppo() (saved as a checkpoint in tmp_path) on SplitS, 4 slots x 10 steps."""
     torch.manual_seed(0)
     teacher = teacher_ppo()
     teacher_path = tmp_path / "teacher.pt"
     torch.save({"ppo": teacher.state_dict(), "config": {"env": to_dict(EnvConfig()), "ppo": to_dict(teacher.cfg)}},
                teacher_path)
-    cfg = DistillConfig(run="student", teacher=str(teacher_path), threads=1, num_envs=4, rollout_steps=10,
-                        total_env_steps=80, ppo=VISION_PPO, env=EnvConfig(observation="vision"),
-                        dagger=DAggerConfig(gradient_steps=5, minibatch=16, replay_iterations=2),
-                        tasks=TasksConfig(tracks=["splits"]), log_every_s=0.0)
+    return DistillConfig(run="student", teacher=str(teacher_path), threads=1, num_envs=4, rollout_steps=10,
+                         ppo=VISION_PPO, env=EnvConfig(observation="vision"),
+                         dagger=DAggerConfig(gradient_steps=gradient_steps, minibatch=16, replay_iterations=2),
+                         tasks=TasksConfig(tracks=["splits"]), log_every_s=0.0, **kw)
+
+
+def test_distilled_and_ppo_vision_checkpoints_fly_in_eval(tmp_path):
+    cfg = tiny_distillation(tmp_path, gradient_steps=5, total_env_steps=80)
     d = Distiller(cfg, runs_dir=tmp_path, quiet=True)
     summary = d.train()
     assert d.env_steps == 80 and summary["dataset"] == 80  # two iterations of 40 kept
@@ -195,16 +200,8 @@ def test_distilled_and_ppo_vision_checkpoints_fly_in_eval(tmp_path):
 
 
 def test_distillation_validates_the_student_and_keeps_its_best(tmp_path):
-    torch.manual_seed(0)
-    teacher_path = tmp_path / "teacher.pt"
-    teacher = teacher_ppo()
-    torch.save({"ppo": teacher.state_dict(), "config": {"env": to_dict(EnvConfig()), "ppo": to_dict(teacher.cfg)}},
-               teacher_path)
-    cfg = DistillConfig(run="student", teacher=str(teacher_path), threads=1, num_envs=4, rollout_steps=10,
-                        total_env_steps=80, ppo=VISION_PPO, env=EnvConfig(observation="vision"),
-                        dagger=DAggerConfig(gradient_steps=2, minibatch=16, replay_iterations=2),
-                        tasks=TasksConfig(tracks=["splits"]), log_every_s=0.0,
-                        validation=ValidationConfig(every=1, tracks=["oval"], runs=1, steps=20))
+    cfg = tiny_distillation(tmp_path, total_env_steps=80,
+                            validation=ValidationConfig(every=1, tracks=["oval"], runs=1, steps=20))
     d = Distiller(cfg, runs_dir=tmp_path, quiet=True)
     d.train()
     rows = [json.loads(s) for s in (tmp_path / "student" / "metrics.jsonl").read_text().splitlines()]
@@ -217,15 +214,7 @@ def test_distillation_validates_the_student_and_keeps_its_best(tmp_path):
 
 
 def test_a_resumed_distillation_continues_the_student_the_slots_and_the_counters(tmp_path):
-    torch.manual_seed(0)
-    teacher_path = tmp_path / "teacher.pt"
-    teacher = teacher_ppo()
-    torch.save({"ppo": teacher.state_dict(), "config": {"env": to_dict(EnvConfig()), "ppo": to_dict(teacher.cfg)}},
-               teacher_path)
-    cfg = DistillConfig(run="student", teacher=str(teacher_path), threads=1, num_envs=4, rollout_steps=10,
-                        total_env_steps=40, ppo=VISION_PPO, env=EnvConfig(observation="vision"),
-                        dagger=DAggerConfig(gradient_steps=2, minibatch=16, replay_iterations=2),
-                        tasks=TasksConfig(tracks=["splits"]), log_every_s=0.0, checkpoint_every=1)
+    cfg = tiny_distillation(tmp_path, total_env_steps=40, checkpoint_every=1)
     first = Distiller(cfg, runs_dir=tmp_path, quiet=True)
     first.train()
     saved = first.env.state_dict()

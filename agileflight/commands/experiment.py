@@ -6,20 +6,22 @@ from pathlib import Path
 
 
 def _config_path(name: str) -> Path:
+    """The experiment's YAML: a path, or a name in configs/experiments/; a ConfigError if there is none."""
+    from agileflight.config import ConfigError
+
     p = Path(name)
-    if p.suffix in (".yaml", ".yml"):
-        return p
-    return Path("configs/experiments") / f"{name}.yaml"
+    if p.suffix not in (".yaml", ".yml"):
+        p = Path("configs/experiments") / f"{name}.yaml"
+    if not p.is_file():
+        raise ConfigError(f"experiment {name!r}: no file {p} (see configs/experiments/)")
+    return p
 
 
 def _run(args) -> int:
-    from agileflight.config import ConfigError
     from agileflight.training.config import load_train_config
     from agileflight.training.trainer import Trainer
 
     path = _config_path(args.name)
-    if not path.is_file():
-        raise ConfigError(f"experiment {args.name!r}: no file {path} (see configs/experiments/)")
     for k, seed in enumerate(args.seeds, 1):
         base = load_train_config(path, list(args.overrides))
         run = f"{base.run}_s{seed}"
@@ -36,12 +38,9 @@ def _run(args) -> int:
 
 def _eval(args) -> int:
     from agileflight.cli import main
-    from agileflight.config import ConfigError
     from agileflight.training.config import load_train_config
 
     path = _config_path(args.name)
-    if not path.is_file():
-        raise ConfigError(f"experiment {args.name!r}: no file {path} (see configs/experiments/)")
     base = load_train_config(path).run
     for seed in args.seeds:
         ckpts = Path(args.runs_dir) / f"{base}_s{seed}" / "checkpoints"
