@@ -78,12 +78,15 @@ def fraction(text: str) -> float:
     """--worker-cpu's value: a share of one core, > 0 (above 1: several cores)."""
     import argparse
 
+    from services.cpucap import MIN_QUOTA_US, PERIOD_US
+
+    least = MIN_QUOTA_US / PERIOD_US  # the kernel's shortest quota
     try:
         value = float(text)
     except ValueError:
         value = float("nan")
-    if not value >= 0.01:  # also NaN; the kernel's shortest quota is 1 % of its period
-        raise argparse.ArgumentTypeError(f"a share of one core of at least 0.01 is needed, got {text!r}")
+    if not value >= least:  # also NaN
+        raise argparse.ArgumentTypeError(f"a share of one core of at least {least:g} is needed, got {text!r}")
     return value
 
 
