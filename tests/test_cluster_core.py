@@ -200,6 +200,26 @@ def test_task_manager_state_survives_a_restart(tmp_path):
     again.close()
 
 
+def test_a_worker_joining_a_restarted_task_manager_takes_the_slots_of_a_silent_one(tmp_path):
+    """b dies while the task manager is down and c joins before the grace ran out: c must take
+    b's slots, not new ones (b's would then stay owned by nobody for good once reaped), while
+    a, heard from since the restart, keeps its own."""
+    cfg = config()
+    tm = TaskManagerCore(cfg, tmp_path, log=lambda *a: None)
+    a, b = tm.hello("a", 4), tm.hello("b", 4)
+    tm.save()
+    again = TaskManagerCore(cfg, tmp_path, log=lambda *a: None)
+    assert again.unconfirmed == {"a", "b"}
+    again.returns(returns("a", 0, again._slots_of("a"), [1.0] * 4))  # a is heard from
+    c = again.hello("c", 4)
+    assert c.slots == b.slots and again.workers["a"] == a.slots and "b" not in again.workers
+    assert again.unowned() == [] and len(again.tasks.active_slots) == 8
+    d = again.hello("d", 4)  # nobody silent is left: new slots
+    assert set(d.slots).isdisjoint(a.slots + b.slots) and len(again.tasks.active_slots) == 12
+    tm.close()
+    again.close()
+
+
 @pytest.mark.parametrize("overrides", [
     ("tasks.switching.seed=7",),  # generated tracks: the switching rule's seed
     ("tasks.generator=''", "tasks.tracks=[splits]", "tasks.switching.seed=7"),  # fixed tracks: seed 0

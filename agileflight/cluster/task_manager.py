@@ -14,8 +14,11 @@ worker owns which slots:
   the worker as dead) is given a fresh full assignment.
 - `alive(worker)` / `gone(worker)`: liveliness. A gone worker's slots are freed (owned by
   nobody, their tasks kept) and handed to the next worker that joins. `reap()` frees the
-  workers that are neither alive nor heard from for `liveliness_grace_s` (after a restart:
-  those whose token did not come back).
+  workers that are neither alive nor heard from for `liveliness_grace_s`. After a restart
+  the restored workers are unconfirmed until their token, hello or returns arrive; a worker
+  that joins meanwhile takes an unconfirmed worker's slots before new ones (a worker that
+  died while the task manager was down would otherwise leave its slots owned by nobody for
+  good, once reaped). One that lives after all is re-slotted by its next returns.
 - The whole state (task set with its flatness filters and RNG, ownership) is JSON, written
   atomically to runs/<run>/task_manager.json at every join/leave and every
   `task_state_every_s` otherwise; a restarted task manager resumes from it.
@@ -79,6 +82,7 @@ class TaskManagerCore:
         self.last_return: dict[int, float] = {}
         self.worker_info: dict[str, dict] = {}
         self.resumed = False
+        self.unconfirmed: set[str] = set()  # restored from the state file, not heard from since
         if resume and self.state_path.exists():
             state = json.loads(self.state_path.read_text())
             self.tasks.load_state_dict(state["tasks"])
@@ -86,6 +90,7 @@ class TaskManagerCore:
             self.counts.update(state.get("counts", {}))
             self.last_return = {int(k): float(v) for k, v in state.get("last_return", {}).items()}
             self.last_contact = {worker: now for worker in self.workers}
+            self.unconfirmed = set(self.workers)
             self.resumed = True
         self._dirty = False
         self._last_save = 0.0
@@ -102,6 +107,7 @@ class TaskManagerCore:
         now = time.time()
         self.last_contact[worker] = now
         self.gone_workers.discard(worker)
+        self.unconfirmed.discard(worker)
         if worker in self.workers and len(self.workers[worker]) == n:
             self.tasks.current_tracks()  # fills any slot without a track
             return self._slots_of(worker)
@@ -119,8 +125,16 @@ class TaskManagerCore:
         return [s for s in self.tasks.active_slots if s not in owned]
 
     def _take(self, n: int) -> list[int]:
-        """n slots for a joining worker: unowned ones first (lowest first), then new ones."""
+        """n slots for a joining worker: unowned ones first (lowest first), then those of
+        restored workers not heard from since the restart, then new ones."""
         slots = self.unowned()[:n]
+        for worker in sorted(self.unconfirmed):
+            if len(slots) >= n:
+                break
+            self.unconfirmed.discard(worker)
+            self.log(f"worker {worker} not heard from since the restart: its slots go to the next worker")
+            self.gone(worker)
+            slots = self.unowned()[:n]
         if len(slots) < n:
             slots += [s for s, _ in self.tasks.assign(n - len(slots))]
         self.tasks.current_tracks()
@@ -128,6 +142,7 @@ class TaskManagerCore:
 
     def alive(self, worker: str) -> None:
         self.live.add(worker)
+        self.unconfirmed.discard(worker)
         self.gone_workers.discard(worker)
         self.last_contact[worker] = time.time()
 
@@ -165,6 +180,7 @@ class TaskManagerCore:
             self.counts["from_gone"] += 1
             return []
         self.last_contact[worker] = now
+        self.unconfirmed.discard(worker)
         info = self.worker_info.setdefault(worker, {"returns": 0})
         info["returns"] += 1
         info["version"] = msg.version

@@ -252,7 +252,8 @@ class PPO:
             count = self._sample_epochs(r, obs, adv, returns, stats)
         self.version += 1
         out = {k: v / max(count, 1) for k, v in stats.items()}
-        out.update(lr=self.lr, action_std=float(self.actor.log_std.detach().exp().mean()), version=self.version,
+        std = self.actor.log_std.detach().clamp(min=self.actor.min_log_std).exp()  # as the policy samples it
+        out.update(lr=self.lr, action_std=float(std.mean()), version=self.version,
                    value_mean=float(values.mean()), return_mean=float(returns.mean()))
         return out
 
