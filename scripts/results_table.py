@@ -230,6 +230,21 @@ def ablations() -> list[str]:
     return lines
 
 
+def ablation_figures() -> list[str]:
+    """The figures of scripts/ablation_curves.py, where they have been drawn."""
+    figs = ((ROOT / "docs" / "ablations" / "switching_curves.png",
+             "Validation S_pw over training for the switching rules (the validation set, every 5·10^6 env-steps; "
+             "never a test set):"),
+            (ROOT / "docs" / "ablations" / "forgetting.png",
+             "The forgetting run: success on each core track while the four are trained one after another:"))
+    lines = []
+    for path, text in figs:
+        if path.is_file():
+            lines += ["", f"{text} (`python scripts/ablation_curves.py`)", "",
+                      f"![{path.stem}](ablations/{path.name})"]
+    return lines
+
+
 def main() -> int:
     evals = sorted(ROOT.glob("models/*/eval_*.json"))
     if not evals:
@@ -298,7 +313,7 @@ def main() -> int:
               "start before a random gate (`random_start_gate: 0.5`), which the paper does not describe. With 1024 slots "
               "the run that never switches still trains on 1024 different tracks, ten times the paper's 96: the "
               "switching rules have less to add here. Spearman's window is 100 iterations, not the paper's 600: a "
-              "5·10^7 run has about 490. A ± is half the range over seeds.", "", *ablations()]
+              "5·10^7 run has about 490. A ± is half the range over seeds.", "", *ablations(), *ablation_figures()]
     lines += ["", "## Core tracks", "", "Core tracks (fastest lap over successful runs; mean ± std of each run's fastest lap):", "",
               "| model | track set | track | success | fastest lap [s] | mean lap [s] | ± std |", "|---|---|---|---|---|---|---|"]
     for model, tset, t in per_track:

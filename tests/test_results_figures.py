@@ -199,3 +199,35 @@ def test_generalist_against_specialists_table(results_md):
         gaps.append(gap)
     (mean,) = [r for r in rows if r["track"].startswith("mean")]
     assert mean["gap: 1 − specialist/generalist"] == f"{pct(sum(gaps) / len(gaps), 1)}%"
+
+
+def test_ablation_curves_extract_the_validation_records_and_draw_both_figures(tmp_path):
+    """scripts/ablation_curves.py on two hand-made runs: only validation records are taken,
+    per track for the forgetting run, with its sequence from the run's config."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("ablation_curves", ROOT / "scripts" / "ablation_curves.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    runs = tmp_path / "runs"
+    for name, val, cfg in (
+            ("generalist_state_paper_s0", {"val_in_s_pw": 0.2, "val_oof_s_pw": 0.05, "val_score": 0.125}, ""),
+            ("forgetting", {"val_track_figure8_success": 1.0, "val_track_bigs_success": 0.0, "val_in_s_pw": 0.1,
+                            "val_score": 0.1}, "tasks: {sequence: [figure8, bigs], sequence_steps: 1000}\n"),
+            ("unrelated_s0", {"val_in_s_pw": 0.9, "val_score": 0.9}, "")):
+        d = runs / name
+        d.mkdir(parents=True)
+        (d / "config.yaml").write_text(cfg)
+        lines = [{"env_steps": 100, "ep_return": 1.0}, {"env_steps": 200, **val}, {"env_steps": 300, "ep_return": 2.0},
+                 {"env_steps": 400, **{k: v / 2 for k, v in val.items()}}]
+        (d / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+    curves = tmp_path / "curves"
+    wrote = sorted(p.name for p in mod.refresh(runs, curves))
+    assert wrote == ["forgetting.json", "generalist_state_paper_s0.json"]
+    paper = json.loads((curves / "generalist_state_paper_s0.json").read_text())
+    assert paper["env_steps"] == [200, 400] and paper["val_in_s_pw"] == [0.2, 0.1] and paper["sequence"] == []
+    f = json.loads((curves / "forgetting.json").read_text())
+    assert f["sequence"] == ["figure8", "bigs"] and f["val_track_bigs_success"] == [0.0, 0.0]
+    for plot, name in ((mod.plot_switching, "s.png"), (mod.plot_forgetting, "f.png")):
+        out = plot(tmp_path / name, curves)
+        assert out.stat().st_size > 10_000 and out.read_bytes()[:4] == b"\x89PNG"
