@@ -79,3 +79,11 @@ def test_the_cluster_section_module_loads_without_torch():
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120,
                        env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert r.returncode == 0, r.stderr[-2000:]
+
+
+@pytest.mark.parametrize("experiment", ["eap", "forgetting"])
+def test_the_cluster_refuses_task_sets_that_train_in_one_process_only(experiment):
+    path = ROOT / "configs" / "experiments" / f"{experiment}.yaml"
+    load_train_config(path)  # the trainer takes them
+    with pytest.raises(ConfigError, match=r"tasks: the cluster trains fixed or generated tracks.*agileflight train"):
+        load_cluster_run_config(path)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from agileflight.cluster.config import ClusterConfig
-from agileflight.config import load
+from agileflight.config import load, require
 from agileflight.training.config import TrainConfig
 
 
@@ -27,6 +27,14 @@ class ClusterRunConfig(TrainConfig):
     """A training run spread over processes: the trainer's config and the `cluster:` section."""
 
     cluster: ClusterConfig = field(default_factory=ClusterConfig)  # every field has a default
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        # the task manager hands out slots of a switching task set as workers come and go; EaP
+        # moves every environment's gates together and a sequence changes the track for all
+        require(self.tasks.eap is None and not self.tasks.sequence, "tasks",
+                "the cluster trains fixed or generated tracks; EaP (tasks.eap) and a track sequence "
+                "(tasks.sequence) train in one process: agileflight train CONFIG")
 
 
 def load_cluster_run_config(path: str | Path, overrides: list[str] | None = None) -> ClusterRunConfig:
