@@ -52,6 +52,9 @@ def add_arguments(p) -> None:
     p.add_argument("--worker-cpu", type=fraction, metavar="FRACTION",
                    help="cap every worker at this share of one core (e.g. 0.15, 15%% of a core) with a cgroup of its "
                    "own, to emulate one small machine per worker (default: no cap; needs root)")
+    p.add_argument("--envs-per-worker", type=int, default=0, metavar="N",
+                   help="give every worker N slots and the run W x N of them, as adding machines does (default: 0, "
+                   "num_envs split over the W workers)")
     p.add_argument("--lags", type=int, nargs="+", default=[0, 1],
                    help="max_policy_lag values (default: 0, synchronous, the cluster's default, and 1)")
     p.add_argument("--iterations", type=int, default=6, help="timed updates per measurement (default: 6)")
@@ -180,11 +183,13 @@ def _status(endpoint: str, run: str) -> dict | None:
 
 def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, iterations: int, warmup: int,
                     base: Path, timeout: float, learner_threads: int = 0, worker_nice: int = 5,
-                    worker_cpu: float | None = None) -> dict:
+                    worker_cpu: float | None = None, envs_per_worker: int = 0) -> dict:
     from agileflight.cluster.run_config import load_cluster_run_config
 
     run = f"bench_w{workers}_lag{lag}_t{learner_threads}"
     over = [*overrides, f"run={run}", "checkpoint_every=1000000", f"cluster.max_policy_lag={lag}"]
+    if envs_per_worker:
+        over.append(f"num_envs={workers * envs_per_worker}")
     cfg = load_cluster_run_config(config, over)
     lt = learner_threads or cfg.cluster.local_learner_threads(cfg.threads, workers)  # 0: as `make up` does
     over.append(f"cluster.learner_threads={lt}")
@@ -256,6 +261,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
         "worker_collect_s": statistics.median(collect) if collect else None,
         "worker_wait_s": statistics.median(wait) if wait else None,
         "envs_per_worker": envs,
+        "num_envs": cfg.num_envs,
         "learner_threads": lt,
         "worker_cpu": worker_cpu,
     }
@@ -298,7 +304,10 @@ def run(args) -> list[dict]:
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     cfg = load_cluster_run_config(args.config, overrides)  # the cluster's reading: bad cluster.* overrides fail here
     try:
-        check_workers(args.workers, cfg.num_envs)
+        if args.envs_per_worker < 0:
+            raise ValueError(f"--envs-per-worker {args.envs_per_worker}: must be >= 1 (0: split num_envs)")
+        if not args.envs_per_worker:
+            check_workers(args.workers, cfg.num_envs)
     except ValueError as e:
         raise SystemExit(f"bench cluster: {e}") from None
     if args.worker_cpu:
@@ -311,7 +320,8 @@ def run(args) -> list[dict]:
     base = keep or Path(tmp.name)
     base.mkdir(parents=True, exist_ok=True)
     say = (lambda *a: None) if args.json else (lambda *a: print(*a, flush=True))
-    say(f"bench cluster: {args.config} {' '.join(overrides)}: {cfg.num_envs} envs x {cfg.rollout_steps} steps, "
+    envs = (f"{args.envs_per_worker} envs per worker" if args.envs_per_worker else f"{cfg.num_envs} envs")
+    say(f"bench cluster: {args.config} {' '.join(overrides)}: {envs} x {cfg.rollout_steps} steps, "
         f"{cfg.ppo.epochs} epochs; {args.warmup} + {args.iterations} updates, {args.repeats} repeats, {os.cpu_count()} cores, "
         f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}"
         + (f"; each worker capped at {args.worker_cpu:g} of a core" if args.worker_cpu else ""))
@@ -338,7 +348,7 @@ def run(args) -> list[dict]:
                     for workers in args.workers:
                         r = measure_cluster(args.config, overrides, workers, lag, args.iterations, args.warmup,
                                             base / f"cluster_{rep}", args.timeout, lt, args.worker_nice,
-                                            args.worker_cpu)
+                                            args.worker_cpu, args.envs_per_worker)
                         results.setdefault(("cluster", workers, lag, lt), []).append(r)
                         say(f"  repeat {rep}: cluster {workers} worker{'s' if workers > 1 else ' '} lag {lag}, learner "
                             f"{r['learner_threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
@@ -352,7 +362,7 @@ def run(args) -> list[dict]:
     for (mode, workers, lag, threads), rs in results.items():
         rate = statistics.median(r["env_steps_per_s"] for r in rs)
         row = {"mode": mode, "workers": workers, "max_policy_lag": lag,
-               "num_envs": cfg.num_envs, "rollout_steps": cfg.rollout_steps, "env_steps_per_s": rate,
+               "num_envs": rs[0].get("num_envs", cfg.num_envs), "rollout_steps": cfg.rollout_steps, "env_steps_per_s": rate,
                "repeats": [r["env_steps_per_s"] for r in rs]}
         if mode == "in-process":
             if threads == args.inprocess_threads[0]:
@@ -364,6 +374,9 @@ def run(args) -> list[dict]:
                 vals = [r[k] for r in rs if r.get(k) is not None]
                 row[k] = statistics.median(vals) if vals else None
             row["envs_per_worker"] = rs[0]["envs_per_worker"]
+            # the learner's own limit: the batch over one update's time (samples/s it could consume)
+            row["update_samples_per_s"] = (row["num_envs"] * cfg.rollout_steps / row["update_s"]
+                                           if row.get("update_s") else None)
             row["learner_threads"] = rs[0]["learner_threads"]
             row["learner_threads_arg"] = threads  # the --learner-threads value (0: as `make up` chooses)
             row["worker_cpu"] = rs[0]["worker_cpu"]  # the cap of each worker, cores (None: uncapped)
@@ -373,11 +386,13 @@ def run(args) -> list[dict]:
     for row in rows:
         row["vs_in_process"] = row["env_steps_per_s"] / base_rate if base_rate else None
     add_ideal(rows)
-    codec = codec_figures(args.config, overrides, max(args.workers))
+    big = max(args.workers)
+    codec = codec_figures(args.config, overrides + ([f"num_envs={big * args.envs_per_worker}"] if args.envs_per_worker
+                                                    else []), big)
     rows.append({"mode": "codec", "workers": max(args.workers), **codec})
     if not args.json:
         print(f"\n{'':34}{'env-steps/s':>12} {'vs in-proc':>10} {'ideal':>9} {'effic.':>6} {'cpu/w':>5} "
-              f"{'update':>7} {'collect s':>9} {'wait s':>7} {'latency ms':>11} {'rollout MB':>10}")
+              f"{'update':>7} {'upd. lim':>9} {'collect s':>9} {'wait s':>7} {'latency ms':>11} {'rollout MB':>10}")
         for r in rows:
             if r["mode"] == "codec":
                 continue
@@ -387,6 +402,7 @@ def run(args) -> list[dict]:
             print(f"{name:34}{r['env_steps_per_s']:>12,.0f} {f(r['vs_in_process'], '{:.2f}x'):>10} "
                   f"{f(r.get('ideal_env_steps_per_s'), '{:,.0f}'):>9} {f(r.get('efficiency'), '{:.0%}'):>6} "
                   f"{f(r.get('worker_cpu'), '{:g}'):>5} {f(r.get('update_frac'), '{:.0%}'):>7} "
+                  f"{f(r.get('update_samples_per_s'), '{:,.0f}'):>9} "
                   f"{f(r.get('worker_collect_s'), '{:.2f}'):>9} "
                   f"{f(r.get('worker_wait_s'), '{:.2f}'):>7} {f(r.get('latency_ms_median'), '{:.1f}'):>11} "
                   f"{f(r.get('rollout_bytes') and r['rollout_bytes'] / 1e6, '{:.2f}'):>10}")
