@@ -215,15 +215,23 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
                 caps.append(CpuCap(worker_cpu))  # before the start: a cap that cannot be made starts nothing
             start(f"worker-{i}", "services.worker", "--router", endpoint, "--run", run, "--envs", str(envs),
                   "--id", f"bench-{i}", "--nice", str(worker_nice), threads=1)
-            if worker_cpu:
-                caps[-1].add(procs[-1].pid)  # at once: its threads and any children follow it
+        worker_procs = procs[-workers:]
         metrics = runs / run / "metrics.jsonl"
         end = time.monotonic() + timeout
+        capped = False
 
         def window():
             """The timed updates: after the first one that all workers fed, and `warmup` more."""
+            nonlocal capped
             lines = _metrics(metrics)
             full = next((i for i, x in enumerate(lines) if x["workers"] >= workers), None)
+            if full is not None and caps and not capped:
+                # capped once every worker runs: a machine's start-up (imports, compiling the
+                # simulator) is not what is measured, and under a 10 % cap it takes minutes
+                for cap, proc in zip(caps, worker_procs):
+                    cap.add(proc.pid)  # its threads and any children follow it
+                capped = True
+                return None
             if full is None or len(lines) < full + 1 + warmup + iterations:
                 return None
             start = full + warmup  # the rate is measured from the end of this update

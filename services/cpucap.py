@@ -111,12 +111,27 @@ class CpuCap:
             else:
                 _write(self.path / "cpu.cfs_period_us", str(PERIOD_US))
                 _write(self.path / "cpu.cfs_quota_us", str(quota))
+                self._real_time_budget(fraction)
         except BaseException:
             try:
                 self.close()
             except OSError:
                 pass  # the first error is the one to report
             raise
+
+    def _real_time_budget(self, fraction: float) -> None:
+        """v1 only: a new group has no real-time budget (cpu.rt_runtime_us 0), and the kernel
+        refuses (EINVAL) to move in a process with a SCHED_FIFO thread, which a Zenoh process
+        has once its shared-memory watchdog runs. Give the group the same share of real time;
+        where the parent's budget is spent, processes with such threads cannot be capped."""
+        rt = self.path / "cpu.rt_runtime_us"
+        if not rt.exists():
+            return
+        try:
+            period = int((self.path / "cpu.rt_period_us").read_text())
+            _write(rt, str(int(min(1.0, fraction) * 0.9 * period)))
+        except (OSError, ValueError, CapError):
+            pass
 
     def add(self, pid: int) -> None:
         """Move process `pid`, all its threads, into the group."""

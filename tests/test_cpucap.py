@@ -35,6 +35,28 @@ def busy():
         p.wait(timeout=10)
 
 
+@needs_caps
+def test_a_running_process_with_a_real_time_thread_can_be_capped():
+    """Zenoh's shared-memory watchdog threads run SCHED_FIFO; a v1 group without a real-time
+    budget refused such a process with EINVAL once it ran."""
+    code = ("import os, threading, time\n"
+            "def rt():\n"
+            "    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))\n"
+            "    print('rt', flush=True)\n"
+            "    time.sleep(30)\n"
+            "threading.Thread(target=rt, daemon=True).start()\n"
+            "time.sleep(30)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "rt"  # the thread is real-time now
+        with CpuCap(0.1) as cap:
+            cap.add(p.pid)
+            assert p.pid in cap.pids()
+    finally:
+        p.kill()
+        p.wait(timeout=10)
+
+
 @pytest.mark.parametrize("fraction", [0, -0.5, float("nan")])
 def test_a_bad_fraction_is_a_value_error_naming_it(fraction):
     with pytest.raises(ValueError, match="fraction"):
