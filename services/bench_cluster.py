@@ -69,6 +69,9 @@ def add_arguments(p) -> None:
     p.add_argument("--inprocess-threads", type=int, nargs="+", default=[0],
                    help="torch threads of the in-process trainer (default: 0, the config's threads: 0 = all cores)")
     p.add_argument("--keep", help="keep the runs and logs in this folder")
+    p.add_argument("--learner-env", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="environment variables of the learner alone, e.g. OMP_WAIT_POLICY=ACTIVE GOMP_SPINCOUNT=100000 "
+                   "(after --omp-wait-policy)")
     p.add_argument("--omp-wait-policy", default="",
                    help="OMP_WAIT_POLICY for every measured process, the trainer included (default: '', the "
                    "environment as it is: the trainer as users run it; the services set PASSIVE themselves)")
@@ -124,9 +127,21 @@ def _close_caps(caps: list[CpuCap]) -> None:
             print(f"bench cluster: warning: {e}", file=sys.stderr, flush=True)
 
 
-def _env(threads: int | None = None) -> dict:
-    """A measured process's environment (the checkout importable, --omp-wait-policy applied)."""
-    return service_env(threads, importable=True, **({"OMP_WAIT_POLICY": _OMP_POLICY[0]} if _OMP_POLICY[0] else {}))
+def _env(threads: int | None = None, extra: dict | None = None) -> dict:
+    """A measured process's environment (the checkout importable, --omp-wait-policy applied, then `extra`)."""
+    return service_env(threads, importable=True, **({"OMP_WAIT_POLICY": _OMP_POLICY[0]} if _OMP_POLICY[0] else {}),
+                       **(extra or {}))
+
+
+def key_values(items: list[str]) -> dict[str, str]:
+    """--learner-env's KEY=VALUE items."""
+    out = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            raise ValueError(f"--learner-env {item!r}: expected KEY=VALUE")
+        out[key] = value
+    return out
 
 
 def _free_port() -> int:
@@ -183,7 +198,8 @@ def _status(endpoint: str, run: str) -> dict | None:
 
 def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, iterations: int, warmup: int,
                     base: Path, timeout: float, learner_threads: int = 0, worker_nice: int = 5,
-                    worker_cpu: float | None = None, envs_per_worker: int = 0) -> dict:
+                    worker_cpu: float | None = None, envs_per_worker: int = 0,
+                    learner_env: dict | None = None) -> dict:
     from agileflight.cluster.run_config import load_cluster_run_config
 
     run = f"bench_w{workers}_lag{lag}_t{learner_threads}"
@@ -199,14 +215,14 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
     logs.mkdir(parents=True, exist_ok=True)
     procs, caps = [], []
 
-    def start(name, module, *argv, threads=None):
-        procs.append(start_module(module, argv, log=logs / f"{name}.log", append=False, env=_env(threads)))
+    def start(name, module, *argv, threads=None, extra=None):
+        procs.append(start_module(module, argv, log=logs / f"{name}.log", append=False, env=_env(threads, extra)))
 
     common = ["--config", config, *over, "--router", endpoint, "--runs-dir", str(runs)]
     n = warmup + iterations
     try:
         start("router", "services.router", "--listen", endpoint)
-        start("learner", "services.learner", *common)
+        start("learner", "services.learner", *common, extra=learner_env)
         start("task-manager", "services.task_manager", *common, threads=1)
         for i in range(workers):
             if worker_cpu:
@@ -316,6 +332,7 @@ def run(args) -> list[dict]:
             raise ValueError(f"--envs-per-worker {args.envs_per_worker}: must be >= 1 (0: split num_envs)")
         if not args.envs_per_worker:
             check_workers(args.workers, cfg.num_envs)
+        learner_env = key_values(args.learner_env)
     except ValueError as e:
         raise SystemExit(f"bench cluster: {e}") from None
     if args.worker_cpu:
@@ -332,7 +349,8 @@ def run(args) -> list[dict]:
     say(f"bench cluster: {args.config} {' '.join(overrides)}: {envs} x {cfg.rollout_steps} steps, "
         f"{cfg.ppo.epochs} epochs; {args.warmup} + {args.iterations} updates, {args.repeats} repeats, {os.cpu_count()} cores, "
         f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}"
-        + (f"; each worker capped at {args.worker_cpu:g} of a core" if args.worker_cpu else ""))
+        + (f"; each worker capped at {args.worker_cpu:g} of a core" if args.worker_cpu else "")
+        + (f"; learner with {' '.join(args.learner_env)}" if args.learner_env else ""))
     results: dict[tuple, list[dict]] = {}  # (mode, workers, max_policy_lag, threads) -> repeats
     from agileflight.progress import progress
 
@@ -356,7 +374,7 @@ def run(args) -> list[dict]:
                     for workers in args.workers:
                         r = measure_cluster(args.config, overrides, workers, lag, args.iterations, args.warmup,
                                             base / f"cluster_{rep}", args.timeout, lt, args.worker_nice,
-                                            args.worker_cpu, args.envs_per_worker)
+                                            args.worker_cpu, args.envs_per_worker, learner_env)
                         results.setdefault(("cluster", workers, lag, lt), []).append(r)
                         say(f"  repeat {rep}: cluster {workers} worker{'s' if workers > 1 else ' '} lag {lag}, learner "
                             f"{r['learner_threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
@@ -387,7 +405,8 @@ def run(args) -> list[dict]:
                                            if row.get("update_s") else None)
             row["learner_threads"] = rs[0]["learner_threads"]
             row["learner_threads_arg"] = threads  # the --learner-threads value (0: as `make up` chooses)
-            row["worker_cpu"] = rs[0]["worker_cpu"]  # the cap of each worker, cores (None: uncapped)
+            row["worker_cpu"] = rs[0]["worker_cpu"]
+            row["learner_env"] = list(args.learner_env)  # the cap of each worker, cores (None: uncapped)
             row["lag_histogram"] = rs[-1]["lag_histogram"]
             row["dropped"] = rs[-1]["dropped"]
         rows.append(row)

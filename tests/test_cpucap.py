@@ -117,6 +117,16 @@ def test_bench_cluster_checks_its_cap_and_worker_counts():
         bench_cluster.check_workers([0], 64)
 
 
+def test_bench_cluster_learner_env_items():
+    from services import bench_cluster
+
+    assert bench_cluster.key_values(["OMP_WAIT_POLICY=ACTIVE", "GOMP_SPINCOUNT=100000", "X="]) == \
+        {"OMP_WAIT_POLICY": "ACTIVE", "GOMP_SPINCOUNT": "100000", "X": ""}
+    for bad in ("NOEQUALS", "=1"):
+        with pytest.raises(ValueError, match="KEY=VALUE"):
+            bench_cluster.key_values([bad])
+
+
 def test_bench_cluster_ideal_and_efficiency():
     from services import bench_cluster
 
