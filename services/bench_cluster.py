@@ -446,11 +446,58 @@ def main(argv: list[str] | None = None, prog: str = "python -m services.bench_cl
     p = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     add_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON document instead of a table")
+    p.add_argument("--save", metavar="JSON", help="also write the rows to this file")
+    p.add_argument("--plot", metavar="PNG", help="draw env-steps/s against workers, with the ideal line, to this file")
     args = p.parse_args(argv)
     rows = run(args)
     if args.json:
         print(json.dumps(rows))
+    if args.save:
+        Path(args.save).write_text(json.dumps(rows, indent=1) + "\n")
+    if args.plot:
+        plot_scale_out(rows, args.plot)
     return 0
+
+
+def plot_scale_out(rows: list[dict], out: str | Path) -> Path:
+    """Env-steps/s the learner consumed against the number of workers, one line per policy lag,
+    each beside its ideal (W x its 1-worker rate), and the learner's own limit where measured."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), dpi=110)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    cluster = [r for r in rows if r["mode"] == "cluster"]
+    for i, lag in enumerate(sorted({r["max_policy_lag"] for r in cluster})):
+        rs = sorted((r for r in cluster if r["max_policy_lag"] == lag), key=lambda r: r["workers"])
+        w = [r["workers"] for r in rs]
+        name = "synchronous" if lag == 0 else f"max_policy_lag {lag}"
+        ax.plot(w, [r["env_steps_per_s"] for r in rs], marker="o", color=colors[i], label=f"{name}: measured")
+        if all(r.get("ideal_env_steps_per_s") for r in rs):
+            ax.plot(w, [r["ideal_env_steps_per_s"] for r in rs], ls="--", color=colors[i], alpha=0.6,
+                    label=f"{name}: ideal (W x 1 worker)")
+        limits = [r["update_samples_per_s"] for r in rs if r.get("update_samples_per_s")]
+        if limits and lag > 0:
+            ax.axhline(max(limits), color=colors[i], ls=":", alpha=0.6, label=f"{name}: learner's update limit")
+    for r in rows:
+        if r["mode"] == "in-process":
+            ax.axhline(r["env_steps_per_s"], color="grey", ls="-.", alpha=0.6, label="in-process trainer")
+            break
+    cap = next((r.get("worker_cpu") for r in cluster if r.get("worker_cpu")), None)
+    envs = next((r.get("envs_per_worker") for r in cluster), None)
+    ax.set_xlabel("workers" + (f" (each capped at {cap:g} of a core, {envs} slots)" if cap else ""))
+    ax.set_ylabel("env-steps/s consumed by the learner")
+    ax.set_xscale("log", base=2)
+    ax.set_xticks(sorted({r["workers"] for r in cluster}))
+    ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)
 
 
 if __name__ == "__main__":
