@@ -123,6 +123,36 @@ def start_pose_ablation() -> list[str]:
     return lines
 
 
+def std_floor_stage() -> list[str]:
+    """The third stage with a floor on the action std against the second stage's pick, on both
+    test sets, by kind, and the core tracks' fastest laps (docs/ablation_min_std/*.json)."""
+    kinds = ("published", "elements", "fourier", "lissajous", "polygon")
+    rows = [("stage 2: `generalist_state_any_start.yaml`, validation pick (`models/generalist_state_any_start/`)",
+             ROOT / "models" / "generalist_state_any_start", "eval_testset"),
+            ("stage 3: `generalist_state_min_std.yaml`, validation pick",
+             ROOT / "docs" / "ablation_min_std", "eval_best_val_testset"),
+            ("stage 3: `generalist_state_min_std.yaml`, final (10^8 env-steps of stage 3)",
+             ROOT / "docs" / "ablation_min_std", "eval_final_testset")]
+    lines = ["| checkpoint | stage env-steps | in-family S_pw | in-family success | out-of-family S_pw | "
+             "out-of-family success | " + " | ".join(kinds) + " | " + " | ".join(CORE) + " |",
+             "|---" * (6 + len(kinds) + len(CORE)) + "|"]
+    for label, folder, stem in rows:
+        paths = [folder / f"{stem}.json", folder / f"{stem}_oof.json"]
+        if not all(x.is_file() for x in paths):
+            continue
+        a, b = (json.loads(x.read_text()) for x in paths)
+        by_kind: dict[str, list[float]] = {}
+        for t in b["tracks"]:
+            by_kind.setdefault(kind(t["name"]), []).append(t["success_rate"])
+        cells = [f"{sum(v) / len(v):.0%}" if v else "-" for v in (by_kind.get(k, []) for k in kinds)]
+        core = {t["name"]: t for t in a["tracks"] if t["name"] in CORE}
+        laps = [lap(core[c]["fastest_lap_s"]) if c in core and core[c]["success_rate"] > 0 else "crashes"
+                for c in CORE]
+        lines.append(f"| {label} | {a['env_steps']:.3g} | {a['s_pw']:.4f} | {a['success_rate']:.1%} | {b['s_pw']:.4f} | "
+                     f"{b['success_rate']:.1%} | " + " | ".join(cells) + " | " + " | ".join(laps) + " |")
+    return lines if len(lines) > 3 else []
+
+
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     """Per core track: the generalist zero-shot, fine-tuned and the specialist (each on that
     track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
@@ -289,6 +319,12 @@ def main() -> int:
               "`random_start_gate: 0.25`), or half of them 2 m behind a random gate, facing it (`random_start_gate: 0.5`, "
               "the first stage's setting). The checkpoints are the runs' `step_0050M.pt`; 25 runs per track, seed 0.", "",
               *start_pose_ablation()]
+    if floor := std_floor_stage():
+        lines += ["", "## A floor on the action std", "",
+                  "Stage 2 (`generalist_state_any_start.yaml`) went flat on the validation set from about 10^8 env-steps "
+                  "on while its action std fell to 0.023. Stage 3 (`generalist_state_min_std.yaml`) continues its "
+                  "2·10^8 snapshot with `network.min_std: 0.05` and nothing else changed. 25 runs per track, seed 0; "
+                  "fastest laps on the in-family set's core tracks [s].", "", *floor]
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "
