@@ -478,9 +478,11 @@ def plot_scale_out(rows: list[dict], out: str | Path) -> Path:
         if all(r.get("ideal_env_steps_per_s") for r in rs):
             ax.plot(w, [r["ideal_env_steps_per_s"] for r in rs], ls="--", color=colors[i], alpha=0.6,
                     label=f"{name}: ideal (W x 1 worker)")
-        limits = [r["update_samples_per_s"] for r in rs if r.get("update_samples_per_s")]
-        if limits and lag > 0:
-            ax.axhline(max(limits), color=colors[i], ls=":", alpha=0.6, label=f"{name}: learner's update limit")
+        # the learner's limit from the largest batch: small updates are dominated by fixed costs
+        limit = rs[-1].get("update_samples_per_s")
+        if limit and lag > 0:
+            ax.axhline(limit, color=colors[i], ls=":", alpha=0.6,
+                       label=f"{name}: learner's update limit ({rs[-1]['workers']} workers' batch)")
     for r in rows:
         if r["mode"] == "in-process":
             ax.axhline(r["env_steps_per_s"], color="grey", ls="-.", alpha=0.6, label="in-process trainer")
