@@ -314,6 +314,36 @@ def passive_openmp() -> None:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
+SYNC_SPINCOUNT = "100000"  # a synchronous learner's OpenMP spin before its threads sleep
+
+
+def learner_openmp(max_policy_lag: int) -> None:
+    """The learner's OpenMP wait policy (unless OMP_WAIT_POLICY or GOMP_SPINCOUNT is set);
+    call it before torch is imported. Synchronous, its workers wait while it updates, so its
+    threads spin briefly between parallel regions, then sleep: with PASSIVE threads its update
+    took 1.64x as long (2.29 s against 1.40 s for 102,400 samples on 2 threads, `bench
+    cluster num_envs=1024 --workers 2 --lags 0`). Asynchronous, its workers collect on the
+    same cores meanwhile: PASSIVE, as every other service."""
+    if max_policy_lag == 0 and "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
+        os.environ["OMP_WAIT_POLICY"] = "ACTIVE"
+        os.environ["GOMP_SPINCOUNT"] = SYNC_SPINCOUNT
+    passive_openmp()
+
+
+def peek_max_policy_lag(args) -> int:
+    """cluster.max_policy_lag of the run the service arguments name (--config and overrides,
+    else runs/<run>/config.yaml), read as YAML without torch; 0 where it cannot be read (the
+    real load reports the error)."""
+    from agileflight.config import ConfigError, apply_overrides, load_config_data
+
+    config = args.config or (Path(args.runs_dir) / args.run / "config.yaml" if args.run else None)
+    try:
+        data = apply_overrides(load_config_data(config), list(args.overrides or [])) if config else {}
+        return int(((data.get("cluster") or {}).get("max_policy_lag")) or 0)
+    except (ConfigError, OSError, TypeError, ValueError, AttributeError):
+        return 0
+
+
 def limit_threads(n: int = 1) -> None:
     """One compute thread (workers): set before torch starts its pools."""
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):

@@ -24,7 +24,8 @@ from pathlib import Path
 import zenoh
 
 from services.common import (BLOCK, Declared, Inbox, Keys, Stop, add_service_arguments, config_from_arguments, default_id,
-                             open_session, passive_openmp, service_main, setup_logging)
+                             learner_openmp, open_session, peek_max_policy_lag, service_main,
+                             setup_logging)
 
 
 DESCRIPTION = ("Gathers rollouts, drops samples older than cluster.max_policy_lag, updates PPO, publishes weights, "
@@ -49,7 +50,7 @@ def load_config(args):
 
 
 def run(args) -> int:
-    passive_openmp()
+    learner_openmp(peek_max_policy_lag(args))
     log = setup_logging("learner", args.log_level, args.log_file)
     import torch
 
