@@ -324,7 +324,12 @@ def main() -> int:
                   "Stage 2 (`generalist_state_any_start.yaml`) went flat on the validation set from about 10^8 env-steps "
                   "on while its action std fell to 0.023. Stage 3 (`generalist_state_min_std.yaml`) continues its "
                   "2·10^8 snapshot with `network.min_std: 0.05` and nothing else changed. 25 runs per track, seed 0; "
-                  "fastest laps on the in-family set's core tracks [s].", "", *floor]
+                  "fastest laps on the in-family set's core tracks [s].", "", *floor,
+                  "", "The floor made the validation score rise (0.186 at best in stage 2, 0.220 in stage 3, at "
+                  "5.63·10^7 env-steps; it fell again after 6·10^7), but the test sets did not follow: in-family a "
+                  "little better and faster on Figure8, BigS and Kidney, out-of-family no better. The validation "
+                  "set (16 tracks, 4 runs each) picks too coarsely to tell such checkpoints apart, and the floor is "
+                  "not what the out-of-family tracks need. The committed generalist stays the second stage's pick."]
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "
