@@ -325,7 +325,7 @@ def main() -> int:
                   "on while its action std fell to 0.023. Stage 3 (`generalist_state_min_std.yaml`) continues its "
                   "2·10^8 snapshot with `network.min_std: 0.05` and nothing else changed. 25 runs per track, seed 0; "
                   "fastest laps on the in-family set's core tracks [s].", "", *floor,
-                  "", "The floor made the validation score rise (0.186 at best in stage 2, 0.220 in stage 3, at "
+                  "", "The floor made the validation score rise (0.203 at best in stage 2, its pick; 0.220 in stage 3, at "
                   "5.63·10^7 env-steps; it fell again after 6·10^7), but the test sets did not follow: in-family a "
                   "little better and faster on Figure8, BigS and Kidney, out-of-family no better. The validation "
                   "set (16 tracks, 4 runs each) picks too coarsely to tell such checkpoints apart, and the floor is "
