@@ -21,6 +21,17 @@ def kind(name: str) -> str:
     return name.split("-")[1] if name.startswith("oof-") else "published"
 
 
+KINDS = ("published", "elements", "fourier", "lissajous", "polygon")  # of the out-of-family test set
+
+
+def kind_success(tracks: list[dict]) -> dict[str, float]:
+    """{kind: mean success rate over its tracks} of out-of-family evaluation tracks."""
+    by_kind: dict[str, list[float]] = {}
+    for t in tracks:
+        by_kind.setdefault(kind(t["name"]), []).append(t["success_rate"])
+    return {k: sum(v) / len(v) for k, v in by_kind.items()}
+
+
 # The paper's Table 1: generalist and single-track lap [s] on its four core tracks.
 PAPER_TABLE1 = {"figure8": (2.940, 2.546), "bigs": (4.514, 4.099), "kidney": (3.202, 2.340), "splits": (5.140, 4.700)}
 
@@ -68,14 +79,13 @@ def side_by_side(results: dict[str, dict[str, dict]]) -> list[str]:
 
 
 def oof_by_kind(results: dict[str, dict[str, dict]]) -> list[str]:
-    kinds = ["published", "elements", "fourier", "lissajous", "polygon"]
-    lines = ["| model | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
+    lines = ["| model | " + " | ".join(KINDS) + " |", "|---|" + "---|" * len(KINDS)]
     for model, sets in results.items():
         r = sets.get("testset_oof")
         if not r:
             continue
         cells = []
-        for k in kinds:
+        for k in KINDS:
             rows = [t for t in r["tracks"] if kind(t["name"]) == k]
             ok = sum(t["success_rate"] * t["runs"] for t in rows) / max(sum(t["runs"] for t in rows), 1)
             cells.append(f"{ok:.0%} ({len(rows)})")
@@ -105,19 +115,16 @@ def start_pose_ablation() -> list[str]:
     (docs/ablation_start_poses/eval_*.json): S_pw and success on both test sets and by kind."""
     rows = [("random start poses (`generalist_state_any_start.yaml`)", "eval_any_start_50M.json"),
             ("starts lined up behind a gate (`generalist_state_gate_starts.yaml`)", "eval_gate_starts_50M.json")]
-    kinds = ("published", "elements", "fourier", "lissajous", "polygon")
     lines = ["| second stage | in-family S_pw | in-family success | out-of-family S_pw | out-of-family success | "
-             + " | ".join(kinds) + " |", "|---|---|---|---|---|---|" + "---|" * (len(kinds) - 1)]
+             + " | ".join(KINDS) + " |", "|---|---|---|---|---|---|" + "---|" * (len(KINDS) - 1)]
     for label, name in rows:
         path = ROOT / "docs" / "ablation_start_poses" / name
         if not path.is_file():
             continue
         r = json.loads(path.read_text())
         sets = {Path(x["name"]).name: x for x in r["sets"]}
-        by_kind: dict[str, list[float]] = {}
-        for t in r["tracks"][sets["testset"]["num_tracks"]:]:
-            by_kind.setdefault(kind(t["name"]), []).append(t["success_rate"])
-        cells = [f"{sum(v) / len(v):.0%}" for v in (by_kind.get(k, []) for k in kinds) if v]
+        by_kind = kind_success(r["tracks"][sets["testset"]["num_tracks"]:])
+        cells = [f"{by_kind[k]:.0%}" for k in KINDS if k in by_kind]
         lines.append(f"| {label} | {sets['testset']['s_pw']:.4f} | {sets['testset']['success_rate']:.1%} | "
                      f"{sets['testset_oof']['s_pw']:.4f} | {sets['testset_oof']['success_rate']:.1%} | " + " | ".join(cells) + " |")
     return lines
@@ -126,7 +133,6 @@ def start_pose_ablation() -> list[str]:
 def std_floor_stage() -> list[str]:
     """The third stage with a floor on the action std against the second stage's pick, on both
     test sets, by kind, and the core tracks' fastest laps (docs/ablation_min_std/*.json)."""
-    kinds = ("published", "elements", "fourier", "lissajous", "polygon")
     rows = [("stage 2: `generalist_state_any_start.yaml`, validation pick (`models/generalist_state_any_start/`)",
              ROOT / "models" / "generalist_state_any_start", "eval_testset"),
             ("stage 3: `generalist_state_min_std.yaml`, validation pick",
@@ -134,17 +140,15 @@ def std_floor_stage() -> list[str]:
             ("stage 3: `generalist_state_min_std.yaml`, final (10^8 env-steps of stage 3)",
              ROOT / "docs" / "ablation_min_std", "eval_final_testset")]
     lines = ["| checkpoint | stage env-steps | in-family S_pw | in-family success | out-of-family S_pw | "
-             "out-of-family success | " + " | ".join(kinds) + " | " + " | ".join(CORE) + " |",
-             "|---" * (6 + len(kinds) + len(CORE)) + "|"]
+             "out-of-family success | " + " | ".join(KINDS) + " | " + " | ".join(CORE) + " |",
+             "|---" * (6 + len(KINDS) + len(CORE)) + "|"]
     for label, folder, stem in rows:
         paths = [folder / f"{stem}.json", folder / f"{stem}_oof.json"]
         if not all(x.is_file() for x in paths):
             continue
         a, b = (json.loads(x.read_text()) for x in paths)
-        by_kind: dict[str, list[float]] = {}
-        for t in b["tracks"]:
-            by_kind.setdefault(kind(t["name"]), []).append(t["success_rate"])
-        cells = [f"{sum(v) / len(v):.0%}" if v else "-" for v in (by_kind.get(k, []) for k in kinds)]
+        by_kind = kind_success(b["tracks"])
+        cells = [f"{by_kind[k]:.0%}" if k in by_kind else "-" for k in KINDS]
         core = {t["name"]: t for t in a["tracks"] if t["name"] in CORE}
         laps = [lap(core[c]["fastest_lap_s"]) if c in core and core[c]["success_rate"] > 0 else "crashes"
                 for c in CORE]

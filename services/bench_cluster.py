@@ -133,6 +133,11 @@ def _env(threads: int | None = None, extra: dict | None = None) -> dict:
                        **(extra or {}))
 
 
+def sized(overrides: list[str], workers: int, envs_per_worker: int) -> list[str]:
+    """The overrides for W workers: with --envs-per-worker N the run has W x N slots."""
+    return [*overrides, f"num_envs={workers * envs_per_worker}"] if envs_per_worker else list(overrides)
+
+
 def key_values(items: list[str]) -> dict[str, str]:
     """--learner-env's KEY=VALUE items."""
     out = {}
@@ -203,9 +208,8 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
     from agileflight.cluster.run_config import load_cluster_run_config
 
     run = f"bench_w{workers}_lag{lag}_t{learner_threads}"
-    over = [*overrides, f"run={run}", "checkpoint_every=1000000", f"cluster.max_policy_lag={lag}"]
-    if envs_per_worker:
-        over.append(f"num_envs={workers * envs_per_worker}")
+    over = [*sized(overrides, workers, envs_per_worker), f"run={run}", "checkpoint_every=1000000",
+            f"cluster.max_policy_lag={lag}"]
     cfg = load_cluster_run_config(config, over)
     lt = learner_threads or cfg.cluster.local_learner_threads(cfg.threads, workers)  # 0: as `make up` does
     over.append(f"cluster.learner_threads={lt}")
@@ -405,8 +409,8 @@ def run(args) -> list[dict]:
                                            if row.get("update_s") else None)
             row["learner_threads"] = rs[0]["learner_threads"]
             row["learner_threads_arg"] = threads  # the --learner-threads value (0: as `make up` chooses)
-            row["worker_cpu"] = rs[0]["worker_cpu"]
-            row["learner_env"] = list(args.learner_env)  # the cap of each worker, cores (None: uncapped)
+            row["worker_cpu"] = rs[0]["worker_cpu"]  # the cap of each worker, cores (None: uncapped)
+            row["learner_env"] = list(args.learner_env)
             row["lag_histogram"] = rs[-1]["lag_histogram"]
             row["dropped"] = rs[-1]["dropped"]
         rows.append(row)
@@ -414,8 +418,7 @@ def run(args) -> list[dict]:
         row["vs_in_process"] = row["env_steps_per_s"] / base_rate if base_rate else None
     add_ideal(rows)
     big = max(args.workers)
-    codec = codec_figures(args.config, overrides + ([f"num_envs={big * args.envs_per_worker}"] if args.envs_per_worker
-                                                    else []), big)
+    codec = codec_figures(args.config, sized(overrides, big, args.envs_per_worker), big)
     rows.append({"mode": "codec", "workers": max(args.workers), **codec})
     if not args.json:
         print(f"\n{'':34}{'env-steps/s':>12} {'vs in-proc':>10} {'ideal':>9} {'effic.':>6} {'cpu/w':>5} "

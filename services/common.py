@@ -336,7 +336,7 @@ def peek_max_policy_lag(args) -> int:
     real load reports the error)."""
     from agileflight.config import ConfigError, apply_overrides, load_config_data
 
-    config = args.config or (Path(args.runs_dir) / args.run / "config.yaml" if args.run else None)
+    config = args.config or saved_config(args)
     try:
         data = apply_overrides(load_config_data(config), list(args.overrides or [])) if config else {}
         return int(((data.get("cluster") or {}).get("max_policy_lag")) or 0)
@@ -368,6 +368,11 @@ def add_service_arguments(p, config_help: str, fresh_help: str) -> None:
     p.add_argument("--fresh", action="store_true", help=fresh_help)
     p.add_argument("--log-file", default=None)
     p.add_argument("--log-level", default="INFO")
+
+
+def saved_config(args) -> Path | None:
+    """runs/<run>/config.yaml of the run --run names (it may not exist yet); None without --run."""
+    return Path(args.runs_dir) / args.run / "config.yaml" if args.run else None
 
 
 def config_from_arguments(args, config: str | Path | None = None):

@@ -24,8 +24,8 @@ from pathlib import Path
 import zenoh
 
 from services.common import (BLOCK, Declared, Inbox, Keys, Stop, add_service_arguments, config_from_arguments, default_id,
-                             learner_openmp, open_session, peek_max_policy_lag, service_main,
-                             setup_logging)
+                             learner_openmp, open_session, peek_max_policy_lag, saved_config,
+                             service_main, setup_logging)
 
 
 DESCRIPTION = ("Gathers rollouts, drops samples older than cluster.max_policy_lag, updates PPO, publishes weights, "
@@ -42,7 +42,7 @@ def load_config(args):
     """The run's ClusterRunConfig: --config (+ overrides), else the resolved config of runs/<run>/."""
     from agileflight.config import ConfigError
 
-    saved = Path(args.runs_dir) / args.run / "config.yaml" if args.run else None
+    saved = saved_config(args)
     cfg = config_from_arguments(args) or (config_from_arguments(args, saved) if saved and saved.exists() else None)
     if cfg is None:
         raise ConfigError("give --config, or --run of a run that exists under --runs-dir")
