@@ -69,10 +69,10 @@ def plot_switching(out: Path, curves: Path = CURVES) -> Path | None:
     import matplotlib.pyplot as plt
 
     runs = [(label, i, c) for i, (name, label) in enumerate(SWITCHING)
-            for c in (_load(p.stem, curves) for p in sorted(curves.glob(f"{name}_s*.json"))) if c]
+            for c in (json.loads(p.read_text()) for p in sorted(curves.glob(f"{name}_s*.json")))]
     if not runs:
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), dpi=110, sharey=False)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), dpi=110)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     seen = set()
     for label, i, c in runs:
