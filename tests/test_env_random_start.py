@@ -157,6 +157,19 @@ def test_random_poses_lie_in_front_of_the_gate_they_were_drawn_for():
     assert (np.linalg.norm(e.sim.state.pos.double().numpy() - t.start_position, axis=1) < 1e-5).all()
 
 
+def test_a_bearing_past_90_degrees_puts_poses_behind_the_gate_too():
+    cfg = EnvConfig(random_start_pose=1.0, start_pose_bearing_deg=180.0, start_jitter=(0.0, 0.0, 0.0))
+    e = RacingEnv(cfg, [wide_square()] * SLOTS, seed=3)
+    e.reset(training=True)
+    t = e.tracks[0]
+    k = e.next_gate.numpy()
+    rel = e.sim.state.pos.double().numpy()[:, :2] - t.positions[k, :2]
+    ahead = (rel * t.pass_directions[k, :2]).sum(1)  # > 0: past the gate's plane, on its exit side
+    assert 0.3 < (ahead > 0).mean() < 0.7
+    with pytest.raises(ValueError, match="start_pose_bearing_deg"):
+        EnvConfig(start_pose_bearing_deg=181.0)
+
+
 def test_random_start_rates_are_checked():
     with pytest.raises(ValueError, match="random_start_pose"):
         EnvConfig(random_start_gate=0.6, random_start_pose=0.5)

@@ -52,6 +52,35 @@ def test_elements_tracks_carry_racing_elements_and_split_s_pairs_are_stacked():
     assert {"slalom", "s-bend", "ladder", "tight", "split-s"} <= set(seen)
 
 
+def test_elements_wide_adds_hairpins_two_gates_side_by_side_passed_in_opposite_directions():
+    cfg = load_generator_config("elements_wide")
+    gen = make_generator("elements_wide")
+    hairpins = 0
+    for seed in range(30):
+        t = gen(seed)
+        assert t.meta["generator"] == "elements_wide"
+        assert all(r.ok for r in check_track(t, cfg.check_config(), only=FLYABLE))
+        d = t.pass_directions
+        assert t.meta.get("hairpins", []) == sorted(t.meta.get("hairpins", []))
+        for i in t.meta.get("hairpins", []):
+            hairpins += 1
+            j = (i + 1) % t.num_gates
+            assert (d[i] * d[j]).sum() < -0.95  # passed the other way
+            lateral = abs(np.cross(d[i, :2], t.positions[j, :2] - t.positions[i, :2]))
+            assert cfg.hairpin_width[0] - 0.06 <= lateral <= cfg.hairpin_width[1] + 0.06  # beside it
+    assert hairpins >= 5
+    assert "hairpin" not in {k for s in range(30) for k in make_generator("elements")(s).meta["elements"]}
+
+
+def test_element_and_corner_weights_are_checked_by_name():
+    with pytest.raises(ValueError, match="corner_weights"):
+        FamilyConfig(corner_weights=(0.5, 0.5, 0.0))
+    with pytest.raises(ValueError, match="element_weights"):
+        FamilyConfig(element_weights=(0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="hairpin_width"):
+        FamilyConfig(hairpin_width=(4.0, 2.0))
+
+
 def test_the_flyable_checks_reject_what_they_name():
     t = generate_family_track("polygon", CFG, np.random.default_rng(0))
     close = t.positions.copy()

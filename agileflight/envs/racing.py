@@ -53,7 +53,9 @@ class EnvConfig:
     # (as tracks people design start wherever they like, not lined up with gate 0)
     random_start_pose: float = 0.0
     start_pose_distance: tuple[float, float] = (1.5, 8.0)  # from the gate's centre [m]
-    start_pose_bearing_deg: float = 75.0  # at most this far off the gate's axis, seen from the gate
+    # at most this far off the gate's axis, seen from the gate; past 90 the pose may lie behind
+    # the gate, and the drone has to fly round it to pass it the right way
+    start_pose_bearing_deg: float = 75.0
     start_pose_height: float = 2.0  # +- around the gate's centre [m]
     start_pose_heading_deg: float = 60.0  # yaw at most this far off facing the gate
     max_gates: int = 10  # gate rows are padded to this width so any track fits a slot
@@ -73,7 +75,7 @@ class EnvConfig:
                 "random_start_gate + random_start_pose must be at most 1")
         lo, hi = self.start_pose_distance
         require(0.0 < lo <= hi, "start_pose_distance", f"must be 0 < min <= max, got {self.start_pose_distance}")
-        require(0.0 <= self.start_pose_bearing_deg < 90.0, "start_pose_bearing_deg", "must be in [0, 90)")
+        require(0.0 <= self.start_pose_bearing_deg <= 180.0, "start_pose_bearing_deg", "must be in [0, 180]")
         require(self.start_pose_height >= 0.0, "start_pose_height", "must be >= 0")
         require(0.0 <= self.start_pose_heading_deg <= 180.0, "start_pose_heading_deg", "must be in [0, 180]")
 

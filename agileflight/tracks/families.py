@@ -41,7 +41,7 @@ FAMILIES = ("fourier", "lissajous", "polygon", "elements")
 FLYABLE = ["gate count", "gate spacing", "gates in padded bounds", "gate altitude", "start in bounds",
            "spline in bounds", "path clear of frames"]
 ELEMENTS = ("gate", "slalom", "s-bend", "ladder")
-CORNERS = ("none", "tight", "split-s")
+CORNERS = ("none", "tight", "split-s", "hairpin")
 
 
 @dataclass
@@ -62,6 +62,9 @@ class FamilyConfig:
     polygon_vertices: tuple[int, int] = (3, 6)
     element_vertices: tuple[int, int] = (3, 5)
     stack_spacing: tuple[float, float] = (2.0, 2.5)   # [m] vertical spacing of a split-S pair
+    element_weights: tuple[float, ...] = (0.25, 0.3, 0.25, 0.2)  # of ELEMENTS, per polygon side
+    corner_weights: tuple[float, ...] = (0.35, 0.45, 0.2, 0.0)   # of CORNERS, per polygon corner
+    hairpin_width: tuple[float, float] = (2.5, 4.0)  # [m] a hairpin's second gate beside its first
     max_attempts: int = 500
     curve_samples: int = 512
 
@@ -69,7 +72,7 @@ class FamilyConfig:
         require(len(self.bounds) == 6 and all(self.bounds[i] < self.bounds[i + 3] for i in range(3)),
                 "bounds", "expected [xmin, ymin, zmin, xmax, ymax, zmax] with min < max")
         for f in ("num_gates", "fill", "altitude_range", "corner_radius", "polygon_vertices",
-                  "element_vertices", "stack_spacing"):
+                  "element_vertices", "stack_spacing", "hairpin_width"):
             lo, hi = getattr(self, f)
             require(0 <= lo <= hi, f, f"expected 0 <= min <= max, got {getattr(self, f)}")
         require(self.num_gates[0] >= 3, "num_gates", "at least 3 gates")
@@ -77,6 +80,10 @@ class FamilyConfig:
                 "polygon_vertices", "a polygon needs at least 3 vertices")
         require(0 < self.fill[1] <= 1, "fill", "expected fractions in (0, 1]")
         require(self.max_attempts >= 1, "max_attempts", "must be >= 1")
+        for f, names in (("element_weights", ELEMENTS), ("corner_weights", CORNERS)):
+            w = getattr(self, f)
+            require(len(w) == len(names) and min(w) >= 0 and sum(w) > 0, f,
+                    f"expected {len(names)} weights >= 0 ({', '.join(names)}), not all 0, got {w}")
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None, overrides: list[str] | None = None) -> "FamilyConfig":
@@ -305,23 +312,37 @@ def _corner_gates(kind: str, prev: np.ndarray, p: np.ndarray, nxt: np.ndarray, r
         top = np.array([p[0], p[1], hi_z])
         bottom = np.array([p[0], p[1], lo_z])
         return [top, bottom], [h_in, h_out]
+    if kind == "hairpin":
+        # a gate at the apex, then one beside it, passed the other way: a U-turn of a few
+        # metres between two consecutive gates, turning to the polygon's inside
+        turn = (h_out - h_in + math.pi) % (2 * math.pi) - math.pi
+        side = 1.0 if turn >= 0 else -1.0
+        u = np.array([math.cos(h_in), math.sin(h_in), 0.0])
+        v = np.array([-u[1], u[0], 0.0])
+        back = p + side * rng.uniform(*cfg.hairpin_width) * v - rng.uniform(0.0, 1.5) * u
+        return [p.copy(), back], [h_in, h_in + math.pi + rng.uniform(-0.25, 0.25)]
     return [], []
 
 
 def elements_track(cfg: FamilyConfig, rng: np.random.Generator, name: str) -> Track:
     """A random polygon whose sides carry racing elements and whose corners may be tight
-    corners (a gate at the apex) or a split-S (two stacked gates, the lower passed the
-    other way after a dive). At least one element or corner is not a plain gate."""
+    corners (a gate at the apex), a split-S (two stacked gates, the lower passed the
+    other way after a dive) or a hairpin (two gates side by side, passed in opposite
+    directions). At least one element or corner is not a plain gate."""
     n = int(rng.integers(cfg.element_vertices[0], cfg.element_vertices[1] + 1))
     verts = _arena_polygon(cfg, rng, n)
-    pos, yaw, kinds = [], [], []
+    side_p = np.asarray(cfg.element_weights, dtype=float) / sum(cfg.element_weights)
+    corner_p = np.asarray(cfg.corner_weights, dtype=float) / sum(cfg.corner_weights)
+    pos, yaw, kinds, hairpins = [], [], [], []  # hairpins: index of each hairpin's first gate
     for i in range(n):
-        side = ELEMENTS[int(rng.choice(len(ELEMENTS), p=[0.25, 0.3, 0.25, 0.2]))]
+        side = ELEMENTS[int(rng.choice(len(ELEMENTS), p=side_p))]
         p, y = _side_gates(side, verts[i], verts[(i + 1) % n], rng, cfg)
         pos += p
         yaw += y
-        corner = CORNERS[int(rng.choice(len(CORNERS), p=[0.35, 0.45, 0.2]))]
+        corner = CORNERS[int(rng.choice(len(CORNERS), p=corner_p))]
         p, y = _corner_gates(corner, verts[i], verts[(i + 1) % n], verts[(i + 2) % n], rng, cfg)
+        if corner == "hairpin":
+            hairpins.append(len(pos))
         pos += p
         yaw += y
         kinds += [side, corner]
@@ -330,8 +351,11 @@ def elements_track(cfg: FamilyConfig, rng: np.random.Generator, name: str) -> Tr
         p, y = _side_gates("slalom", verts[0], verts[1], rng, cfg)
         first = len(_side_gates("gate", verts[0], verts[1], rng, cfg)[0])
         pos, yaw = p + pos[first:], y + yaw[first:]
+        hairpins = [h + len(p) - first for h in hairpins]
     track = make_track(np.array(pos), np.array(yaw), cfg, name, "elements")
     track.meta["elements"] = kinds
+    if hairpins:
+        track.meta["hairpins"] = hairpins
     return track
 
 

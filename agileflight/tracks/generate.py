@@ -23,9 +23,12 @@ STREAM_TEST = 0x7465_7374   # "test"
 STREAM_VAL = 0x7661_6c69    # "vali": the validation set that picks checkpoints
 STREAM_NAMES = {STREAM_TRAIN: "train", STREAM_TEST: "test", STREAM_VAL: "validation"}
 # generator kind -> section of configs/tracks/generator.yaml. `spline` is the paper's
-# informed generator, `spline_wide` the same algorithm with looser acceptance limits.
+# informed generator, `spline_wide` the same algorithm with looser acceptance limits,
+# `elements_wide` the racing elements with more tight corners and hairpins.
 SECTIONS = {"spline": "spline", "spline_wide": "spline_wide", "uniform": "uniform",
-            "fourier": "families", "lissajous": "families", "polygon": "families", "elements": "families"}
+            "fourier": "families", "lissajous": "families", "polygon": "families", "elements": "families",
+            "elements_wide": "elements_wide"}
+FAMILY_OF = {"elements_wide": "elements"}  # a kind that is a family's builder with its own section
 KINDS = tuple(SECTIONS)
 
 
@@ -56,7 +59,7 @@ def _build(kind: str, cfg, rng: np.random.Generator, name: str, stats: Counter) 
     else:
         from agileflight.tracks.families import generate_family_track
 
-        track = generate_family_track(kind, cfg, rng, name=name, stats=stats)
+        track = generate_family_track(FAMILY_OF.get(kind, kind), cfg, rng, name=name, stats=stats)
     track.meta["generator"] = kind
     return track
 

@@ -3,12 +3,12 @@
 # Reproduce: agileflight train configs/experiments/forgetting.yaml threads=1
 extends: generalist_state_paper.yaml
 run: forgetting
-total_env_steps: 100000000
+total_env_steps: 50000000      # the ablation rows' budget
 tasks:
   generator: ""
   sequence: [figure8, bigs, kidney, splits]
-  sequence_steps: 25000000
+  sequence_steps: 12500000
 validation:                # success on every core track as it goes (the forgetting figure)
-  every: 25
+  every: 10
   tracks: [figure8, bigs, kidney, splits]
   runs: 4

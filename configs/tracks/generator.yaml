@@ -78,3 +78,19 @@ families:                         # agileflight/tracks/families.py: fourier, lis
   stack_spacing: [2.0, 2.5]       # split-S: vertical spacing of the two stacked gates [m]
   max_attempts: 500
   curve_samples: 512
+
+elements_wide:                    # the racing elements with more tight corners and hairpins (training
+  bounds: [-10.0, -8.0, 0.0, 14.0, 9.0, 6.0]   #   mix only): tracks people design turn hard
+  gate_size: 1.5                  #   between close gates more often than `families` does
+  frame_width: 0.25
+  boundary_padding: 2.0
+  num_gates: [6, 10]
+  gate_spacing_min: 1.9
+  clearance: 0.25
+  start_distance: 2.0
+  element_vertices: [3, 5]
+  stack_spacing: [2.0, 2.5]
+  element_weights: [0.25, 0.3, 0.25, 0.2]   # gate, slalom, s-bend, ladder
+  corner_weights: [0.15, 0.35, 0.15, 0.35]  # none, tight, split-s, hairpin
+  hairpin_width: [2.5, 4.0]       # [m] the second gate of a hairpin beside the first
+  max_attempts: 500
