@@ -195,6 +195,8 @@ ABLATION_ROWS = (
     ("generalist_state_l2_1e-4", "L2 1e-4", "below 1e-5 (harmful)"),
     ("generalist_state_lstm", "LSTM actor", "−13.40 % S_pw against the MLP"),
     ("eap", "Environment as Policy", "S_pw 0.0222, success 2.4 %"),
+    ("generalist_state_no_random_start", "Kalman, `random_start_gate: 0`", "the paper's setting"),
+    ("models/st_splits", "single track (SplitS)", "a specialist flies no other track"),
 )
 # The paper's directions: row a's in-family S_pw against row b's, and the sign it reports.
 ABLATION_CLAIMS = (
@@ -206,11 +208,19 @@ ABLATION_CLAIMS = (
     ("generalist_state_l2_1e-4", "generalist_state_paper", -1, "L2 1e-4 below 1e-5"),
     ("generalist_state_lstm", "generalist_state_paper", -1, "LSTM below MLP (−13.40 %)"),
     ("eap", "generalist_state_paper", -1, "EaP far below the generalist"),
+    ("models/st_splits", "generalist_state_paper", -1, "a specialist far below the generalist on unseen tracks"),
 )
 
 
 def _ablation_seeds(name: str) -> list[dict]:
-    """docs/ablations/<name>_s<seed>.json (the validation-picked checkpoint), one per seed."""
+    """docs/ablations/<name>_s<seed>.json (the validation-picked checkpoint), one per seed; for a
+    committed model (models/<model>), its own eval_testset.json and eval_testset_oof.json."""
+    if name.startswith("models/"):
+        paths = [ROOT / name / f"eval_{s}.json" for s in ("testset", "testset_oof")]
+        if not all(p.is_file() for p in paths):
+            return []
+        a, b = (json.loads(p.read_text()) for p in paths)
+        return [{"testset": a, "testset_oof": b, "env_steps": a.get("env_steps", 0)}]
     out = []
     for p in sorted((ROOT / "docs" / "ablations").glob(f"{name}_s*.json")):
         if p.stem.removeprefix(f"{name}_s").isdigit():
@@ -231,8 +241,8 @@ def _mean_spread(values: list[float], fmt: str) -> str:
 def ablations() -> list[str]:
     """Every ablation row that has run: both test sets as mean ± half-range over seeds, the paper's figure,
     and whether the paper's direction holds here (docs/ablations/, written by agileflight experiment eval)."""
-    lines = ["| row | experiment | seeds | in-family S_pw | in-family success | out-of-family S_pw | "
-             "out-of-family success | paper |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| row | experiment | seeds | env-steps | in-family S_pw | in-family success | out-of-family S_pw | "
+             "out-of-family success | paper |", "|---|---|---|---|---|---|---|---|---|"]
     spw: dict[str, list[float]] = {}
     missing = []
     for name, label, paper in ABLATION_ROWS:
@@ -243,7 +253,8 @@ def ablations() -> list[str]:
         spw[name] = [s["testset"]["s_pw"] for s in seeds]
         cells = [_mean_spread([s[k][m] for s in seeds], f) for k in ("testset", "testset_oof")
                  for m, f in (("s_pw", ".4f"), ("success_rate", ".1%"))]
-        lines.append(f"| {label} | `{name}` | {len(seeds)} | " + " | ".join(cells) + f" | {paper} |")
+        steps = sum(x["env_steps"] for x in seeds) / len(seeds)
+        lines.append(f"| {label} | `{name}` | {len(seeds)} | {steps:.3g} | " + " | ".join(cells) + f" | {paper} |")
     lines += ["", "| the paper's direction | here (in-family S_pw, mean over seeds) | holds |", "|---|---|---|"]
     for a, b, sign, text in ABLATION_CLAIMS:
         if a not in spw or b not in spw:
