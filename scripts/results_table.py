@@ -130,15 +130,14 @@ def start_pose_ablation() -> list[str]:
     return lines
 
 
-def std_floor_stage() -> list[str]:
-    """The third stage with a floor on the action std against the second stage's pick, on both
-    test sets, by kind, and the core tracks' fastest laps (docs/ablation_min_std/*.json)."""
-    rows = [("stage 2: `generalist_state_any_start.yaml`, validation pick (`models/generalist_state_any_start/`)",
-             ROOT / "models" / "generalist_state_any_start", "eval_testset"),
-            ("stage 3: `generalist_state_min_std.yaml`, validation pick",
-             ROOT / "docs" / "ablation_min_std", "eval_best_val_testset"),
-            ("stage 3: `generalist_state_min_std.yaml`, final (10^8 env-steps of stage 3)",
-             ROOT / "docs" / "ablation_min_std", "eval_final_testset")]
+STAGE2 = ("stage 2: `generalist_state_any_start.yaml`, validation pick (`models/generalist_state_any_start/`)",
+          ROOT / "models" / "generalist_state_any_start", "eval_testset")
+
+
+def stage_table(rows) -> list[str]:
+    """Checkpoints of later training stages against each other on both test sets, by kind, and
+    the core tracks' fastest laps. rows: (label, folder, stem) with folder/stem.json (in-family)
+    and folder/stem_oof.json (out-of-family); rows without both files are left out."""
     lines = ["| checkpoint | stage env-steps | in-family S_pw | in-family success | out-of-family S_pw | "
              "out-of-family success | " + " | ".join(KINDS) + " | " + " | ".join(CORE) + " |",
              "|---" * (6 + len(KINDS) + len(CORE)) + "|"]
@@ -155,6 +154,25 @@ def std_floor_stage() -> list[str]:
         lines.append(f"| {label} | {a['env_steps']:.3g} | {a['s_pw']:.4f} | {a['success_rate']:.1%} | {b['s_pw']:.4f} | "
                      f"{b['success_rate']:.1%} | " + " | ".join(cells) + " | " + " | ".join(laps) + " |")
     return lines if len(lines) > 3 else []
+
+
+def std_floor_stage() -> list[str]:
+    """The third stage with a floor on the action std against the second stage's pick (docs/ablation_min_std/)."""
+    folder = ROOT / "docs" / "ablation_min_std"
+    return stage_table([STAGE2,
+                        ("stage 3: `generalist_state_min_std.yaml`, validation pick", folder, "eval_best_val_testset"),
+                        ("stage 3: `generalist_state_min_std.yaml`, final (10^8 env-steps of stage 3)", folder,
+                         "eval_final_testset")])
+
+
+def widened_stage() -> list[str]:
+    """The stage trained on hairpins and starts all round a gate against the second stage's pick
+    (docs/ablation_widened/)."""
+    folder = ROOT / "docs" / "ablation_widened"
+    return stage_table([STAGE2,
+                        ("widened: `generalist_state_widened.yaml`, validation pick", folder, "eval_best_val_testset"),
+                        ("widened: `generalist_state_widened.yaml`, final (5·10^7 env-steps)", folder,
+                         "eval_final_testset")])
 
 
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
