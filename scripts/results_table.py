@@ -232,18 +232,20 @@ ABLATION_CLAIMS = (
 
 def _ablation_seeds(name: str) -> list[dict]:
     """docs/ablations/<name>_s<seed>.json (the validation-picked checkpoint), one per seed; for a
-    committed model (models/<model>), its own eval_testset.json and eval_testset_oof.json."""
+    committed model (models/<model>), its own eval_testset.json and eval_testset_oof.json. Each:
+    {set name: that set's summary, env_steps, tracks: every track's row (core tracks are in-family)}."""
     if name.startswith("models/"):
         paths = [ROOT / name / f"eval_{s}.json" for s in ("testset", "testset_oof")]
         if not all(p.is_file() for p in paths):
             return []
         a, b = (json.loads(p.read_text()) for p in paths)
-        return [{"testset": a, "testset_oof": b, "env_steps": a.get("env_steps", 0)}]
+        return [{"testset": a, "testset_oof": b, "env_steps": a.get("env_steps", 0), "tracks": a["tracks"] + b["tracks"]}]
     out = []
     for p in sorted((ROOT / "docs" / "ablations").glob(f"{name}_s*.json")):
         if p.stem.removeprefix(f"{name}_s").isdigit():
             r = json.loads(p.read_text())
-            out.append({Path(x["name"]).name: x for x in r["sets"]} | {"env_steps": r.get("env_steps", 0)})
+            out.append({Path(x["name"]).name: x for x in r["sets"]} | {"env_steps": r.get("env_steps", 0),
+                                                                    "tracks": r["tracks"]})
     return out
 
 
@@ -288,9 +290,35 @@ def ablations() -> list[str]:
         else:
             verdict = "yes" if (ma - mb) * sign > 0 else "no"
         lines.append(f"| {text} | {ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %) | {verdict} |")
+    if eap := eap_laps():
+        lines += ["", eap]
     if missing:
         lines += ["", "Not run yet: " + ", ".join(missing) + "."]
     return lines
+
+
+def eap_laps(eap: str = "eap", main: str = "generalist_state_paper") -> str:
+    """EaP's fastest laps on the in-family set's core tracks against the main row's, on the core
+    tracks both complete (mean over seeds of each seed's fastest lap); the paper: 37.73 % slower."""
+    def laps(seeds: list[dict]) -> dict[str, float]:
+        out = {}
+        for c in CORE:
+            v = [t["fastest_lap_s"] for x in seeds for t in x["tracks"]
+                 if t["name"] == c and t["success_rate"] > 0]
+            if v:
+                out[c] = sum(v) / len(v)
+        return out
+    e, m = _ablation_seeds(eap), _ablation_seeds(main)
+    if not e or not m:
+        return ""
+    le, lm = laps(e), laps(m)
+    both = [c for c in CORE if c in le and c in lm]
+    text = f"EaP completes {len(le)} of the {len(CORE)} core tracks" + (f" ({', '.join(le)})" if le else "")
+    if both:
+        slower = sum(le[c] / lm[c] - 1 for c in both) / len(both) * 100
+        text += (f"; on {', '.join(both)} its fastest laps are {slower:+.1f} % longer on average than the main row's "
+                 "(" + ", ".join(f"{le[c]:.2f} s / {lm[c]:.2f} s" for c in both) + ")")
+    return text + ". The paper: 37.73 % slower than the generalist on the three core tracks it completes."
 
 
 def ablation_figures() -> list[str]:
