@@ -350,7 +350,9 @@ def run(args) -> list[dict]:
     base.mkdir(parents=True, exist_ok=True)
     say = (lambda *a: None) if args.json else (lambda *a: print(*a, flush=True))
     envs = (f"{args.envs_per_worker} envs per worker" if args.envs_per_worker else f"{cfg.num_envs} envs")
-    say(f"bench cluster: {args.config} {' '.join(overrides)}: {envs} x {cfg.rollout_steps} steps, "
+    # with --envs-per-worker the cluster runs' num_envs is W x N, whatever the overrides say
+    shown = [o for o in overrides if not (args.envs_per_worker and o.startswith("num_envs="))]
+    say(f"bench cluster: {args.config} {' '.join(shown)}: {envs} x {cfg.rollout_steps} steps, "
         f"{cfg.ppo.epochs} epochs; {args.warmup} + {args.iterations} updates, {args.repeats} repeats, {os.cpu_count()} cores, "
         f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}"
         + (f"; each worker capped at {args.worker_cpu:g} of a core" if args.worker_cpu else "")
