@@ -155,6 +155,20 @@ def test_validation_set_is_disjoint_from_both_test_sets_and_from_training(oof):
     assert [t.positions.tolist() for t in again[1]] == [t.positions.tolist() for t in off]
 
 
+def test_a_larger_validation_set_scales_every_part_and_still_avoids_the_test_sets(oof):
+    from agileflight.tracks.testset import VAL_COUNTS, VAL_SPLINE
+
+    inf, off = build_validation_set(0)
+    inf2, off2 = build_validation_set(0, scale=2)
+    assert len(inf2) == 2 * VAL_SPLINE and len(off2) == 2 * sum(VAL_COUNTS.values())
+    assert [t.positions.tolist() for t in inf2[:len(inf)]] == [t.positions.tolist() for t in inf]
+    tests = TestSet(build_testset(0) + oof, 0)
+    assert not any(tests.contains(t) for t in inf2 + off2)
+    assert len({t.name for t in inf2 + off2}) == len(inf2) + len(off2)
+    with pytest.raises(ValueError, match="scale"):
+        build_validation_set(0, scale=0)
+
+
 def test_training_never_draws_an_oof_test_track(oof):
     from agileflight.tracks.generate import make_mixed_generator
 

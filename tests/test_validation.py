@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 import torch
 
 from agileflight.config import from_dict
@@ -67,3 +68,13 @@ def test_validation_on_named_tracks_logs_each_track():
     out = v(PPO(RacingEnv.obs_dim, RacingEnv.act_dim, cfg.ppo), cfg.env, 0)
     assert {"val_track_oval_success", "val_track_kidney_success"} <= set(out)
     assert out["val_score"] == out["val_in_s_pw"] and out["val_oof_s_pw"] == 0.0
+
+
+def test_validation_scale_gives_the_trainer_a_larger_set(tmp_path):
+    from agileflight.tracks.testset import VAL_COUNTS, VAL_SPLINE
+
+    trainer = Trainer(_cfg(validation={"every": 2, "runs": 1, "steps": 30, "scale": 2}), runs_dir=tmp_path, quiet=True)
+    v = trainer.validation.validator
+    assert (len(v.in_family), len(v.out_of_family)) == (2 * VAL_SPLINE, 2 * sum(VAL_COUNTS.values()))
+    with pytest.raises(ValueError, match="validation.scale"):
+        _cfg(validation={"every": 2, "scale": 0})

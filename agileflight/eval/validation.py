@@ -18,11 +18,11 @@ from agileflight.tracks.track import Track
 
 class Validator:
     def __init__(self, seed: int = 0, runs: int = 4, steps: int = 1000,
-                 tracks: tuple[list[Track], list[Track]] | None = None) -> None:
+                 tracks: tuple[list[Track], list[Track]] | None = None, scale: int = 1) -> None:
         if tracks is None:
             from agileflight.tracks.testset import build_validation_set
 
-            tracks = build_validation_set(seed)
+            tracks = build_validation_set(seed, scale=scale)
         self.in_family, self.out_of_family = tracks
         self.runs, self.steps, self.seed = runs, steps, seed
         self.per_track = False  # also log each track's success (the forgetting run's named tracks)

@@ -148,12 +148,18 @@ def build_oof_testset(seed: int = 0, cfg_path: str | Path | None = None, toleran
     return published + _family_tracks(OOF_COUNTS, STREAM_TEST, seed, "oof", list(published), tolerance, cfg_path)
 
 
-def build_validation_set(seed: int = 0, cfg_path: str | Path | None = None) -> tuple[list[Track], list[Track]]:
-    """(in-family, out-of-family) validation tracks from STREAM_VAL: never a test track."""
+def build_validation_set(seed: int = 0, cfg_path: str | Path | None = None,
+                         scale: int = 1) -> tuple[list[Track], list[Track]]:
+    """(in-family, out-of-family) validation tracks from STREAM_VAL: never a test track.
+    `scale` times VAL_SPLINE spline tracks and VAL_COUNTS tracks per family; a larger set
+    begins with the smaller one's spline tracks."""
+    if not isinstance(scale, int) or scale < 1:
+        raise ValueError(f"validation set scale must be an integer >= 1, got {scale!r}")
     gen = TrackGenerator("spline", load_generator_config("spline", cfg_path), STREAM_VAL, prefix="val-spline",
                          salt=(int(seed),))
-    spline = [gen(i) for i in range(VAL_SPLINE)]
-    return spline, _family_tracks(VAL_COUNTS, STREAM_VAL, seed, "val", list(spline), TOLERANCE, cfg_path)
+    spline = [gen(i) for i in range(VAL_SPLINE * scale)]
+    counts = {family: n * scale for family, n in VAL_COUNTS.items()}
+    return spline, _family_tracks(counts, STREAM_VAL, seed, "val", list(spline), TOLERANCE, cfg_path)
 
 
 def write_testset(seed: int, out_dir: str | Path, cfg_path: str | Path | None = None,

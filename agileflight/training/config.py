@@ -66,10 +66,14 @@ class ValidationConfig:
     runs: int = 4
     steps: int = 1000
     seed: int = 0
+    # times the default set (8 spline + 8 out-of-family tracks): success is mostly decided per
+    # track, so more tracks, not more runs, make picks among close checkpoints less noisy
+    scale: int = 1
 
     def __post_init__(self) -> None:
         require(self.every >= 0, "validation.every", "must be >= 0 (0 = off)")
         require(self.runs >= 1 and self.steps >= 1, "validation.runs", "runs and steps must be >= 1")
+        require(isinstance(self.scale, int) and self.scale >= 1, "validation.scale", "must be an integer >= 1")
 
 
 @dataclass

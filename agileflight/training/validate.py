@@ -30,7 +30,7 @@ class ValidationSchedule:
 
                 self.validator = Validator.on_tracks(resolve_tracks(cfg.tracks), cfg.seed, cfg.runs, cfg.steps)
             else:
-                self.validator = Validator(cfg.seed, cfg.runs, cfg.steps)
+                self.validator = Validator(cfg.seed, cfg.runs, cfg.steps, scale=cfg.scale)
 
     def due(self, iteration: int) -> bool:
         return self.validator is not None and iteration % self.cfg.every == 0
