@@ -391,6 +391,21 @@ def main() -> int:
                   "little better and faster on Figure8, BigS and Kidney, out-of-family no better. The validation "
                   "set (16 tracks, 4 runs each) picks too coarsely to tell such checkpoints apart, and the floor is "
                   "not what the out-of-family tracks need. The committed generalist stays the second stage's pick."]
+    if widened := widened_stage():
+        lines += ["", "## Hairpins and starts all round a gate", "",
+                  "`generalist_state_widened.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) "
+                  "for 5·10^7 env-steps with a quarter of the tracks from `elements_wide` (racing elements with hairpins "
+                  "and more tight corners, docs/tracks.md) and random start poses up to 15 m from a gate and up to 150° "
+                  "off its axis, so that some start behind it; its validation set is flown with 8 runs per track. "
+                  "25 runs per track, seed 0; fastest laps on the in-family set's core tracks [s].", "", *widened,
+                  "", "Its validation pick (at 2.05·10^7 env-steps) flies more out-of-family runs than stage 2's (52.8 % "
+                  "against 49.0 %, S_pw 0.1397 against 0.1288) at the same in-family success (77.4 % against 77.5 %), "
+                  "and flies SplitS again in a quarter of the runs. The gain is in the Fourier tracks (99 % against 62 %); "
+                  "the Lissajous tracks fell to 2.5 % (from 20 %), the published layouts stay at about 0 and the racing "
+                  "elements at 43 %. Flown on the Lissajous tracks, the policy crashes into a gate that sits at the apex "
+                  "of a lobe, where the path turns by 150° or more within 2 m of the gate: hairpins between two gates "
+                  "side by side are not that element. The final checkpoint trades in-family success (67.1 %) for "
+                  "out-of-family (55.2 %). Neither replaces a committed model."]
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "

@@ -21,3 +21,9 @@ tasks:
   mix: {spline: 0.3, spline_wide: 0.25, elements: 0.2, elements_wide: 0.25}
 validation:
   runs: 8                # twice stage 2's: a pick among close checkpoints needs the runs
+# Result (docs/results.md, "Hairpins and starts all round a gate"; 25 runs per track, seed 0):
+# validation pick at 2.05e7 env-steps: in-family S_pw 0.1984 / 77.4 %, out-of-family 0.1397 / 52.8 %
+# (stage 2's pick: 0.2011 / 77.5 %, 0.1288 / 49.0 %); final: 0.1779 / 67.1 %, 0.1385 / 55.2 %.
+# Evaluated with: agileflight eval --checkpoint runs/generalist_state_widened/checkpoints/best_val.pt
+#   --tracks configs/testset --runs 25 --seed 0 --json docs/ablation_widened/eval_best_val_testset.json
+#   (and configs/testset_oof -> eval_best_val_testset_oof.json; latest.pt -> eval_final_*.json)
