@@ -46,6 +46,9 @@ class PPOConfig:
     weight_decay: float = 0.0  # the paper's L2 knob (Adam weight decay); 1e-5 for the generalist
     normalize_advantages: bool = True
     bptt: int = 25  # with network.actor: lstm, steps per truncated-BPTT chunk
+    # torch.compile the MLP actor's minibatch loss (forward and backward): about 15 s once per
+    # process, then fused element-wise work (tanh and its gradient, the Gaussian log-probability)
+    compile: bool = False
     network: NetworkConfig = field(default_factory=NetworkConfig)
 
     def __post_init__(self) -> None:
@@ -56,6 +59,7 @@ class PPOConfig:
         require(self.lr_schedule in ("adaptive", "linear", "constant"), "lr_schedule", f"unknown {self.lr_schedule!r}")
         require(self.weight_decay >= 0, "weight_decay", "must be >= 0")
         require(self.bptt >= 1, "bptt", "must be >= 1")
+        require(not self.compile or self.network.actor == "mlp", "compile", "is for the mlp actor")
 
 
 @dataclass
@@ -175,6 +179,8 @@ class PPO:
         self.optimizer = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, weight_decay=cfg.weight_decay)
         self.lr = cfg.lr
         self.version = 0  # number of updates made; the policy version of published weights
+        # every minibatch has the same size, so one graph serves the whole run (two with lag weights)
+        self._minibatch_loss = torch.compile(self._losses, dynamic=False) if cfg.compile else self._losses
 
     # ------------------------------------------------------------------ acting
     def distribution(self, norm_obs: torch.Tensor, images: torch.Tensor | None = None) -> torch.distributions.Normal:
@@ -291,20 +297,24 @@ class PPO:
             for start in range(0, n - mb + 1, mb):
                 idx = perm[start:start + mb]
                 take = lambda x: x.index_select(0, idx)  # noqa: E731 (2-5x faster than x[idx] on CPU)
-                mb_obs = take(b_obs)
-                dist = self.distribution(mb_obs, None if b_img is None else b_img[idx.to(b_img.device)])
-                logp = dist.log_prob(take(b_act)).sum(-1)
-                log_ratio = logp - take(b_logp)
-                ratio = log_ratio.exp()
-                a = take(b_adv)
-                if cfg.normalize_advantages:
-                    a = (a - a.mean()) / (a.std() + 1e-8)
-                pg_loss = clipped_surrogate(ratio, a, cfg.clip, None if b_weight is None else take(b_weight))
-                v_loss = 0.5 * (self.critic(mb_obs) - take(b_ret)).pow(2).mean()
-                entropy = dist.entropy().sum(-1).mean()
-                self._gradient_step(pg_loss, v_loss, entropy, ratio, log_ratio, stats)
+                losses = self._minibatch_loss(take(b_obs), take(b_act), take(b_logp), take(b_adv), take(b_ret),
+                                              None if b_weight is None else take(b_weight),
+                                              None if b_img is None else b_img[idx.to(b_img.device)])
+                self._gradient_step(*losses, stats)
                 count += 1
         return count
+
+    def _losses(self, obs, act, old_logp, adv, ret, weight=None, images=None):
+        """One minibatch's (policy loss, value loss, entropy, ratio, log-ratio)."""
+        dist = self.distribution(obs, images)
+        log_ratio = dist.log_prob(act).sum(-1) - old_logp
+        ratio = log_ratio.exp()
+        if self.cfg.normalize_advantages:
+            adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+        pg_loss = clipped_surrogate(ratio, adv, self.cfg.clip, weight)
+        v_loss = 0.5 * (self.critic(obs) - ret).pow(2).mean()
+        entropy = dist.entropy().sum(-1).mean()
+        return pg_loss, v_loss, entropy, ratio, log_ratio
 
     def _sequence_epochs(self, r: Rollout, obs: torch.Tensor, adv: torch.Tensor, returns: torch.Tensor,
                          stats: dict) -> int:
