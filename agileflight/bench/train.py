@@ -72,10 +72,12 @@ def run(args) -> list[dict]:
         "config": args.config, "num_envs": cfg.num_envs, "rollout_steps": cfg.rollout_steps,
         "epochs": cfg.ppo.epochs, "minibatch": cfg.ppo.minibatch, "threads": torch.get_num_threads(),
         "iterations": len(rows), "checkpoint_every": cfg.checkpoint_every, "bf16": cfg.ppo.network.bf16,
+        "compile": cfg.ppo.compile,
     }
     if not args.json:
         print(f"agileflight train's loop, {cfg.num_envs} drones x {cfg.rollout_steps} steps, {cfg.ppo.epochs} epochs, "
-              f"{result['threads']} threads{', bfloat16 layers' if result['bf16'] else ''} (median of {len(rows)} iterations)")
+              f"{result['threads']} threads{', bfloat16 layers' if result['bf16'] else ''}"
+              f"{', compiled update' if result['compile'] else ''} (median of {len(rows)} iterations)")
         print(f"  end to end      {result['env_steps_per_s']:>10,.0f} env-steps/s "
               f"(overall {result['env_steps_per_s_overall']:,.0f}; per iteration {result['env_steps_per_s_min']:,.0f}"
               f"..{result['env_steps_per_s_max']:,.0f})")
