@@ -336,6 +336,34 @@ def ablation_figures() -> list[str]:
     return lines
 
 
+def forgetting(learned: float = 0.75) -> list[str]:
+    """Per core track of the forgetting run (docs/ablations/curves/forgetting.json): when it was
+    trained, when its validation success first reached `learned`, the last time it was at or
+    above that, and its success at the end of the run."""
+    path = ROOT / "docs" / "ablations" / "curves" / "forgetting.json"
+    if not path.is_file():
+        return []
+    c = json.loads(path.read_text())
+    steps, span = c["env_steps"], c["sequence_steps"]
+    lines = ["", f"The forgetting run ({len(c['sequence'])} core tracks, {span / 1e6:.1f}·10^6 env-steps each, "
+             f"`configs/experiments/forgetting.yaml`; validation success of 4 runs on each track every 10 "
+             f"iterations; 'learned' is a success of at least {learned:.0%}):", "",
+             "| track | trained [M env-steps] | first learned | last learned | success at the end |", "|---|---|---|---|---|"]
+    for i, track in enumerate(c["sequence"]):
+        v = c[f"val_track_{track}_success"]
+        hits = [s for s, x in zip(steps, v) if x is not None and x >= learned]
+        first = f"{hits[0] / 1e6:.1f}M" if hits else "never"
+        last = f"{hits[-1] / 1e6:.1f}M" if hits else "-"
+        lines.append(f"| {track} | {i * span / 1e6:.1f}-{(i + 1) * span / 1e6:.1f} | {first} | {last} | {v[-1]:.0%} |")
+    end = {t: sum(c[f"val_track_{t}_success"][-3:]) / 3 for t in c["sequence"]}  # the last three validations
+    lost = [t for t in c["sequence"][:-1] if end[t] < 0.5]
+    lines += ["", "The paper's claim (each earlier track is lost when the next one starts and never recovered) holds "
+              f"here for {', '.join(lost) if lost else 'none'} of the {len(c['sequence']) - 1} earlier tracks "
+              "(success in the run's last three validations: "
+              + ", ".join(f"{t} {end[t]:.0%}" for t in c["sequence"]) + ")."]
+    return lines
+
+
 def main() -> int:
     evals = sorted(ROOT.glob("models/*/eval_*.json"))
     if not evals:
@@ -430,7 +458,8 @@ def main() -> int:
               "start before a random gate (`random_start_gate: 0.5`), which the paper does not describe. With 1024 slots "
               "the run that never switches still trains on 1024 different tracks, ten times the paper's 96: the "
               "switching rules have less to add here. Spearman's window is 100 iterations, not the paper's 600: a "
-              "5·10^7 run has about 490. A ± is half the range over seeds.", "", *ablations(), *ablation_figures()]
+              "5·10^7 run has about 490. A ± is half the range over seeds.", "", *ablations(), *ablation_figures(),
+              *forgetting()]
     lines += ["", "## Core tracks", "", "Core tracks (fastest lap over successful runs; mean ± std of each run's fastest lap):", "",
               "| model | track set | track | success | fastest lap [s] | mean lap [s] | ± std |", "|---|---|---|---|---|---|---|"]
     for model, tset, t in per_track:

@@ -12,3 +12,6 @@ validation:                # success on every core track as it goes (the forgett
   every: 10
   tracks: [figure8, bigs, kidney, splits]
   runs: 4
+# Result (docs/results.md, docs/ablations/forgetting.png): each track is learned within 5e6
+# env-steps of its stretch; Figure8 and BigS are lost a few 10^6 env-steps into the next one and
+# never flown again; Kidney flickers while SplitS trains; SplitS is not learned in 1.25e7.
