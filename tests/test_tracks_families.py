@@ -66,7 +66,8 @@ def test_elements_wide_adds_hairpins_two_gates_side_by_side_passed_in_opposite_d
             hairpins += 1
             j = (i + 1) % t.num_gates
             assert (d[i] * d[j]).sum() < -0.95  # passed the other way
-            lateral = abs(np.cross(d[i, :2], t.positions[j, :2] - t.positions[i, :2]))
+            off = t.positions[j, :2] - t.positions[i, :2]
+            lateral = abs(d[i, 0] * off[1] - d[i, 1] * off[0])  # across gate i's pass direction
             assert cfg.hairpin_width[0] - 0.06 <= lateral <= cfg.hairpin_width[1] + 0.06  # beside it
     assert hairpins >= 5
     assert "hairpin" not in {k for s in range(30) for k in make_generator("elements")(s).meta["elements"]}
