@@ -73,6 +73,30 @@ def test_elements_wide_adds_hairpins_two_gates_side_by_side_passed_in_opposite_d
     assert "hairpin" not in {k for s in range(30) for k in make_generator("elements")(s).meta["elements"]}
 
 
+def test_elements_loops_turn_back_beyond_a_gate_to_one_beside_it_passed_the_other_way():
+    cfg = load_generator_config("elements_loops")
+    gen = make_generator("elements_loops")
+    loops = 0
+    for seed in range(30):
+        t = gen(seed)
+        assert all(r.ok for r in check_track(t, cfg.check_config(), only=FLYABLE))
+        d = t.pass_directions
+        for i in t.meta.get("loops", []):
+            loops += 1
+            j = (i + 1) % t.num_gates
+            assert (d[i] * d[j]).sum() < -0.85  # passed the other way (+-0.5 rad)
+            off = t.positions[j, :2] - t.positions[i, :2]
+            lateral = abs(d[i, 0] * off[1] - d[i, 1] * off[0])
+            assert cfg.loop_width[0] - 0.06 <= lateral <= cfg.loop_width[1] + 0.06
+            # the U-turn lies beyond the first gate: the second is at most loop_reach - loop_return
+            # ahead of it along its axis, and nothing stands between them
+            ahead = d[i, 0] * off[0] + d[i, 1] * off[1]
+            assert ahead <= cfg.loop_reach[1] - cfg.loop_return[0] + 0.06
+    assert loops >= 20
+    for kind in ("elements", "elements_wide"):
+        assert "loop" not in {k for s in range(30) for k in make_generator(kind)(s).meta["elements"]}
+
+
 def test_element_and_corner_weights_are_checked_by_name():
     with pytest.raises(ValueError, match="corner_weights"):
         FamilyConfig(corner_weights=(0.5, 0.5, 0.0))

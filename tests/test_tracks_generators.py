@@ -235,3 +235,16 @@ def test_a_skipped_check_lets_through_tracks_that_fail_it(check):
     assert failing > 0
     with pytest.raises(ValueError, match="skip_checks"):
         SplineGeneratorConfig(skip_checks=("curvy",))
+
+
+def test_turn_backs_flags_a_hairpin_and_a_gate_entered_from_its_far_side():
+    # a square flown counter-clockwise, a gate mid-side along the way: no turn-backs
+    sq = np.array([[5, 0, 2], [10, 5, 2], [5, 10, 2], [0, 5, 2]], float)
+    assert not geometry.turn_backs(sq, np.array([0.0, np.pi / 2, np.pi, -np.pi / 2])).any()
+    # a hairpin: gate 1 beside gate 0 and a little behind it, passed the other way
+    hp = np.array([[0, 0, 2], [-1, 3, 2], [-8, 3, 2], [-7, 0, 2]], float)
+    flags = geometry.turn_backs(hp, np.array([0.0, np.pi, np.pi, 0.0]))
+    assert flags.tolist() == [True, False, True, False]
+    # gate 2 of the square turned round: it must be entered from its far side
+    flags = geometry.turn_backs(sq, np.array([0.0, np.pi / 2, 0.0, -np.pi / 2]))
+    assert flags.tolist() == [False, True, True, False]

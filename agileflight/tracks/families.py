@@ -10,7 +10,9 @@ gate, a ladder of climbing gates, a kite corner. These families make such tracks
 - `polygon`:  a random polygon with corners rounded to small radii and a gate on each
   corner and side;
 - `elements`: a random polygon whose sides and corners carry racing elements: slalom,
-  S-bend, ladder, split-S, tight corner (the hand-designed kind).
+  S-bend, ladder, split-S, tight corner (the hand-designed kind); its training-only
+  variant `elements_wide` adds hairpins and loops (a U-turn between two gates passed in
+  opposite directions, the lobe of a figure).
 
 Each family is a pure function of (config, rng). A candidate is kept when it passes the
 flyability checks (`FLYABLE`: gate spacing, bounds, altitude, start pose, path in bounds
@@ -41,7 +43,7 @@ FAMILIES = ("fourier", "lissajous", "polygon", "elements")
 FLYABLE = ["gate count", "gate spacing", "gates in padded bounds", "gate altitude", "start in bounds",
            "spline in bounds", "path clear of frames"]
 ELEMENTS = ("gate", "slalom", "s-bend", "ladder")
-CORNERS = ("none", "tight", "split-s", "hairpin")
+CORNERS = ("none", "tight", "split-s", "hairpin", "loop")
 
 
 @dataclass
@@ -63,8 +65,13 @@ class FamilyConfig:
     element_vertices: tuple[int, int] = (3, 5)
     stack_spacing: tuple[float, float] = (2.0, 2.5)   # [m] vertical spacing of a split-S pair
     element_weights: tuple[float, ...] = (0.25, 0.3, 0.25, 0.2)  # of ELEMENTS, per polygon side
-    corner_weights: tuple[float, ...] = (0.35, 0.45, 0.2, 0.0)   # of CORNERS, per polygon corner
+    corner_weights: tuple[float, ...] = (0.35, 0.45, 0.2, 0.0, 0.0)  # of CORNERS, per polygon corner
     hairpin_width: tuple[float, float] = (2.5, 4.0)  # [m] a hairpin's second gate beside its first
+    # a loop: its first gate loop_reach before the corner, the U-turn beyond it, the second
+    # gate loop_width beside the first and loop_return back from the corner, passed the other way
+    loop_reach: tuple[float, float] = (1.5, 4.0)   # [m]
+    loop_width: tuple[float, float] = (2.0, 5.0)   # [m]
+    loop_return: tuple[float, float] = (1.0, 6.0)  # [m]
     max_attempts: int = 500
     curve_samples: int = 512
 
@@ -72,7 +79,8 @@ class FamilyConfig:
         require(len(self.bounds) == 6 and all(self.bounds[i] < self.bounds[i + 3] for i in range(3)),
                 "bounds", "expected [xmin, ymin, zmin, xmax, ymax, zmax] with min < max")
         for f in ("num_gates", "fill", "altitude_range", "corner_radius", "polygon_vertices",
-                  "element_vertices", "stack_spacing", "hairpin_width"):
+                  "element_vertices", "stack_spacing", "hairpin_width", "loop_reach", "loop_width",
+                  "loop_return"):
             lo, hi = getattr(self, f)
             require(0 <= lo <= hi, f, f"expected 0 <= min <= max, got {getattr(self, f)}")
         require(self.num_gates[0] >= 3, "num_gates", "at least 3 gates")
@@ -321,19 +329,31 @@ def _corner_gates(kind: str, prev: np.ndarray, p: np.ndarray, nxt: np.ndarray, r
         v = np.array([-u[1], u[0], 0.0])
         back = p + side * rng.uniform(*cfg.hairpin_width) * v - rng.uniform(0.0, 1.5) * u
         return [p.copy(), back], [h_in, h_in + math.pi + rng.uniform(-0.25, 0.25)]
+    if kind == "loop":
+        # the lobe of a figure: a gate on the way in, the U-turn beyond it with no gate, a gate
+        # on the way back; the next gate lies behind or beside the last, not ahead of it
+        turn = (h_out - h_in + math.pi) % (2 * math.pi) - math.pi
+        side = 1.0 if turn >= 0 else -1.0
+        u = np.array([math.cos(h_in), math.sin(h_in), 0.0])
+        v = np.array([-u[1], u[0], 0.0])
+        first = p - rng.uniform(*cfg.loop_reach) * u
+        back = p + side * rng.uniform(*cfg.loop_width) * v - rng.uniform(*cfg.loop_return) * u
+        return [first, back], [h_in, h_in + math.pi + rng.uniform(-0.5, 0.5)]
     return [], []
 
 
 def elements_track(cfg: FamilyConfig, rng: np.random.Generator, name: str) -> Track:
     """A random polygon whose sides carry racing elements and whose corners may be tight
     corners (a gate at the apex), a split-S (two stacked gates, the lower passed the
-    other way after a dive) or a hairpin (two gates side by side, passed in opposite
-    directions). At least one element or corner is not a plain gate."""
+    other way after a dive), a hairpin (two gates side by side, passed in opposite
+    directions) or a loop (the same with the U-turn beyond the first gate). At least one
+    element or corner is not a plain gate."""
     n = int(rng.integers(cfg.element_vertices[0], cfg.element_vertices[1] + 1))
     verts = _arena_polygon(cfg, rng, n)
     side_p = np.asarray(cfg.element_weights, dtype=float) / sum(cfg.element_weights)
     corner_p = np.asarray(cfg.corner_weights, dtype=float) / sum(cfg.corner_weights)
-    pos, yaw, kinds, hairpins = [], [], [], []  # hairpins: index of each hairpin's first gate
+    pos, yaw, kinds = [], [], []
+    pairs: dict[str, list[int]] = {"hairpin": [], "loop": []}  # index of each pair's first gate
     for i in range(n):
         side = ELEMENTS[int(rng.choice(len(ELEMENTS), p=side_p))]
         p, y = _side_gates(side, verts[i], verts[(i + 1) % n], rng, cfg)
@@ -341,8 +361,8 @@ def elements_track(cfg: FamilyConfig, rng: np.random.Generator, name: str) -> Tr
         yaw += y
         corner = CORNERS[int(rng.choice(len(CORNERS), p=corner_p))]
         p, y = _corner_gates(corner, verts[i], verts[(i + 1) % n], verts[(i + 2) % n], rng, cfg)
-        if corner == "hairpin":
-            hairpins.append(len(pos))
+        if corner in pairs:
+            pairs[corner].append(len(pos))
         pos += p
         yaw += y
         kinds += [side, corner]
@@ -351,11 +371,12 @@ def elements_track(cfg: FamilyConfig, rng: np.random.Generator, name: str) -> Tr
         p, y = _side_gates("slalom", verts[0], verts[1], rng, cfg)
         first = len(_side_gates("gate", verts[0], verts[1], rng, cfg)[0])
         pos, yaw = p + pos[first:], y + yaw[first:]
-        hairpins = [h + len(p) - first for h in hairpins]
+        pairs = {k: [h + len(p) - first for h in v] for k, v in pairs.items()}
     track = make_track(np.array(pos), np.array(yaw), cfg, name, "elements")
     track.meta["elements"] = kinds
-    if hairpins:
-        track.meta["hairpins"] = hairpins
+    for kind, firsts in pairs.items():
+        if firsts:
+            track.meta[f"{kind}s"] = firsts
     return track
 
 

@@ -24,11 +24,12 @@ STREAM_VAL = 0x7661_6c69    # "vali": the validation set that picks checkpoints
 STREAM_NAMES = {STREAM_TRAIN: "train", STREAM_TEST: "test", STREAM_VAL: "validation"}
 # generator kind -> section of configs/tracks/generator.yaml. `spline` is the paper's
 # informed generator, `spline_wide` the same algorithm with looser acceptance limits,
-# `elements_wide` the racing elements with more tight corners and hairpins.
+# `elements_wide` the racing elements with more tight corners and hairpins, `elements_loops`
+# those with loops as well.
 SECTIONS = {"spline": "spline", "spline_wide": "spline_wide", "uniform": "uniform",
             "fourier": "families", "lissajous": "families", "polygon": "families", "elements": "families",
-            "elements_wide": "elements_wide"}
-FAMILY_OF = {"elements_wide": "elements"}  # a kind that is a family's builder with its own section
+            "elements_wide": "elements_wide", "elements_loops": "elements_loops"}
+FAMILY_OF = {"elements_wide": "elements", "elements_loops": "elements"}  # a kind that is a family's builder with its own section
 KINDS = tuple(SECTIONS)
 
 

@@ -114,3 +114,15 @@ def resample_closed(points: np.ndarray, count: int) -> np.ndarray:
     s = np.concatenate([[0.0], np.cumsum(seg)])
     target = np.linspace(0.0, s[-1], count, endpoint=False)
     return np.stack([np.interp(target, s, loop[:, k]) for k in range(3)], axis=1)
+
+
+def turn_backs(positions: np.ndarray, yaws: np.ndarray) -> np.ndarray:
+    """[G] bool per consecutive gate pair (i, i+1) of a closed track: the way from gate i to
+    gate i+1 (horizontal) is more than 90 deg off gate i's pass direction or off gate i+1's,
+    so the drone cannot fly straight on from one to the next: the next gate lies behind or
+    beside the last (a hairpin, a loop) or must be entered from the far side of the line."""
+    pos = np.asarray(positions, dtype=float)
+    d = np.roll(pos, -1, axis=0)[:, :2] - pos[:, :2]
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
+    n = yaw_direction(np.asarray(yaws, dtype=float))[..., :2]
+    return ((d * n).sum(1) < 0) | ((d * np.roll(n, -1, axis=0)).sum(1) < 0)

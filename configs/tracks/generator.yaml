@@ -91,6 +91,25 @@ elements_wide:                    # the racing elements with more tight corners 
   element_vertices: [3, 5]
   stack_spacing: [2.0, 2.5]
   element_weights: [0.25, 0.3, 0.25, 0.2]   # gate, slalom, s-bend, ladder
-  corner_weights: [0.15, 0.35, 0.15, 0.35]  # none, tight, split-s, hairpin
+  corner_weights: [0.15, 0.35, 0.15, 0.35, 0.0]  # none, tight, split-s, hairpin, loop
   hairpin_width: [2.5, 4.0]       # [m] the second gate of a hairpin beside the first
+  max_attempts: 500
+
+elements_loops:                   # elements_wide with loops as well (training mix only): a U-turn beyond
+  bounds: [-10.0, -8.0, 0.0, 14.0, 9.0, 6.0]   #   a gate, back through one beside it, so that the
+  gate_size: 1.5                  #   next gate lies behind the last, as on the lobes of a figure
+  frame_width: 0.25
+  boundary_padding: 2.0
+  num_gates: [6, 10]
+  gate_spacing_min: 1.9
+  clearance: 0.25
+  start_distance: 2.0
+  element_vertices: [3, 5]
+  stack_spacing: [2.0, 2.5]
+  element_weights: [0.5, 0.2, 0.2, 0.1]     # gate, slalom, s-bend, ladder
+  corner_weights: [0.05, 0.15, 0.1, 0.15, 0.55]  # none, tight, split-s, hairpin, loop
+  hairpin_width: [2.5, 4.0]       # [m] the second gate of a hairpin beside the first
+  loop_reach: [1.5, 4.0]          # [m] a loop's first gate before the corner
+  loop_width: [2.0, 5.0]          # [m] its second gate beside the first
+  loop_return: [1.0, 6.0]         # [m] and this far back from the corner
   max_attempts: 500
