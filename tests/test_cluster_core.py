@@ -266,6 +266,19 @@ def test_actor_core_collects_and_respects_the_lag(tmp_path):
     assert not actor.may_collect()  # at most max_policy_lag + 1 rollouts with one version
     actor.load_weights(w.state, w.learner_life)
     assert actor.may_collect()
+    # rollouts_waiting 1: one rollout may wait at the learner while the worker collects the next
+    ahead = ActorCore(config("cluster.max_policy_lag=2", "cluster.rollouts_waiting=1"), 4, seed=3)
+    ahead.load_weights(w.state, w.learner_life)
+    ahead.assign(p.slots, p.task_ids, p.tracks, full=True)
+    ahead.collect()
+    assert ahead.may_collect()  # its first rollout is not taken yet: collect on
+    ahead.collect()
+    assert not ahead.may_collect()  # two wait at the learner
+    ahead.note_taken(src.learner_life, 0)
+    assert ahead.may_collect()
+    ahead.collect()
+    ahead.note_taken(src.learner_life, 2)
+    assert not ahead.may_collect()  # still at most max_policy_lag + 1 rollouts with one version
     sync = ActorCore(config("cluster.max_policy_lag=0"), 4, seed=3)
     sync.load_weights(w.state, w.learner_life)
     sync.assign(p.slots, p.task_ids, p.tracks, full=True)

@@ -31,7 +31,10 @@ version, send it, wait for the update's new weights. With L > 0 a worker acts ag
 same version (at most L + 1 rollouts with one version, `may_collect`) once the learner has
 taken its last rollout into an update (the learner's `taken/1` message, `note_taken`): it
 collects while the learner updates, and never produces a rollout that would wait behind
-another of its own and arrive too old to be used.
+another of its own and arrive too old to be used. With `cluster.rollouts_waiting` = k > 0 it
+does not wait for that: it collects on while at most k of its rollouts wait at the learner,
+so that an update does not wait for the slowest worker (a fast worker's extra rollout goes
+into this update or the next, at most L versions old).
 
 Waiting: `wait_decision(waited_s)` says what the worker does next: collect now, wait for
 newer weights (or the learner's `taken/1`), or, after `cluster.weights_timeout_s` of waiting,
@@ -186,12 +189,14 @@ class ActorCore:
 
     def may_collect(self) -> bool:
         """Ready, and either weights not acted with yet, or (max_policy_lag > 0) fewer than
-        max_policy_lag + 1 rollouts with them and our last rollout already taken."""
+        max_policy_lag + 1 rollouts with them and at most `cluster.rollouts_waiting` of ours
+        not yet taken by the learner."""
         if not self.ready:
             return False
         if self.rollouts_this_version == 0:
             return True
-        return self.rollouts_this_version <= self.cfg.cluster.max_policy_lag and self.taken_up_to >= self.seq
+        c = self.cfg.cluster
+        return self.rollouts_this_version <= c.max_policy_lag and self.seq - self.taken_up_to <= c.rollouts_waiting
 
     # ------------------------------------------------------------------ waiting
     @property

@@ -40,6 +40,11 @@ class ClusterConfig:
     # learner updates and samples up to k versions old are used (decoupled clipping); more
     # env-steps/s, but fewer gains per env-step (docs/cluster.md, "Synchronous and asynchronous")
     max_policy_lag: int = 0
+    # with max_policy_lag > 0: how many of a worker's rollouts may wait at the learner, not yet
+    # taken into an update, when it starts the next one. 0: it waits until its last one is taken,
+    # so that every update waits for the slowest worker; 1: a fast worker collects on and its
+    # extra rollout goes into this update or the next (docs/cluster.md, "Scale-out, measured")
+    rollouts_waiting: int = 0
     # torch threads of the learner (0: the config's `threads`, else all cores; `make up` gives
     # it the cores its workers leave free when max_policy_lag > 0, see local_learner_threads)
     learner_threads: int = 0
@@ -71,6 +76,7 @@ class ClusterConfig:
         require(self.workers >= 0, "cluster.workers", "must be >= 0")
         require(self.envs_per_worker >= 0, "cluster.envs_per_worker", "must be >= 0")
         require(self.max_policy_lag >= 0, "cluster.max_policy_lag", "must be >= 0")
+        require(self.rollouts_waiting >= 0, "cluster.rollouts_waiting", "must be >= 0")
         require(self.learner_threads >= 0, "cluster.learner_threads", "must be >= 0")
         require(self.batch_steps >= 0, "cluster.batch_steps", "must be >= 0")
         require(self.batch_timeout_s > 0, "cluster.batch_timeout_s", "must be positive")
