@@ -175,6 +175,15 @@ def widened_stage() -> list[str]:
                          "eval_final_testset")])
 
 
+def loops_stage() -> list[str]:
+    """The stage trained on loops (elements_loops) against the second stage's pick (docs/ablation_loops/)."""
+    folder = ROOT / "docs" / "ablation_loops"
+    return stage_table([STAGE2,
+                        ("loops: `generalist_state_loops.yaml`, validation pick", folder, "eval_best_val_testset"),
+                        ("loops: `generalist_state_loops.yaml`, final (5·10^7 env-steps)", folder,
+                         "eval_final_testset")])
+
+
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     """Per core track: the generalist zero-shot, fine-tuned and the specialist (each on that
     track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
@@ -292,9 +301,30 @@ def ablations() -> list[str]:
         lines.append(f"| {text} | {ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %) | {verdict} |")
     if eap := eap_laps():
         lines += ["", eap]
+    if start := start_gate_effect():
+        lines += ["", start]
     if missing:
         lines += ["", "Not run yet: " + ", ".join(missing) + "."]
     return lines
+
+
+def start_gate_effect(main: str = "generalist_state_paper", without: str = "generalist_state_no_random_start") -> str:
+    """What `random_start_gate: 0.5` (half the training episodes start 2 m before a random gate, the
+    project's setting) does against 0 (every episode at gate 0, the paper's): both test sets, mean over seeds."""
+    m, w = _ablation_seeds(main), _ablation_seeds(without)
+    if not m or not w:
+        return ""
+
+    def mean(seeds, key, metric):
+        return sum(x[key][metric] for x in seeds) / len(seeds)
+    parts = []
+    for key, name in (("testset", "in-family"), ("testset_oof", "out-of-family")):
+        a, b = mean(m, key, "s_pw"), mean(w, key, "s_pw")
+        parts.append(f"{name} S_pw {a:.4f} against {b:.4f} ({(a / b - 1) * 100:+.1f} %), success "
+                     f"{mean(m, key, 'success_rate'):.1%} against {mean(w, key, 'success_rate'):.1%}")
+    return (f"Where training episodes start: the main row (`random_start_gate: 0.5`, {len(m)} seeds) against the same "
+            f"with every episode at gate 0 as in the paper (`{without}`, {len(w)} seed{'s' if len(w) > 1 else ''}): "
+            + "; ".join(parts) + ".")
 
 
 def eap_laps(eap: str = "eap", main: str = "generalist_state_paper") -> str:
@@ -343,11 +373,14 @@ def forgetting(learned: float = 0.75) -> list[str]:
     path = ROOT / "docs" / "ablations" / "curves" / "forgetting.json"
     if not path.is_file():
         return []
+    from agileflight.training.config import load_train_config
+
     c = json.loads(path.read_text())
+    val = load_train_config(ROOT / "configs" / "experiments" / "forgetting.yaml").validation
     steps, span = c["env_steps"], c["sequence_steps"]
     lines = ["", f"The forgetting run ({len(c['sequence'])} core tracks, {span / 1e6:.1f}·10^6 env-steps each, "
-             f"`configs/experiments/forgetting.yaml`; validation success of 4 runs on each track every 10 "
-             f"iterations; 'learned' is a success of at least {learned:.0%}):", "",
+             f"`configs/experiments/forgetting.yaml`; validation success of {val.runs} runs on each track every "
+             f"{val.every} iterations; 'learned' is a success of at least {learned:.0%}):", "",
              "| track | trained [M env-steps] | first learned | last learned | success at the end |", "|---|---|---|---|---|"]
     for i, track in enumerate(c["sequence"]):
         v = c[f"val_track_{track}_success"]
