@@ -175,6 +175,18 @@ def widened_stage() -> list[str]:
                          "eval_final_testset")])
 
 
+LOOPS_TEXT = ("The validation pick (at 2.05·10^7 env-steps) is about level with stage 2's: worse in-family (73.9 % "
+              "against 77.5 %), a little better out-of-family (50.3 % against 49.0 %). The final checkpoint is better on "
+              "both: in-family success 86.3 % (S_pw 0.2205) against 77.5 % (0.2011), out-of-family 52.1 % (0.1367) "
+              "against 49.0 % (0.1288), and it flies SplitS again; it was not picked, so it is reported, not adopted. On "
+              "the validation set the run stayed below stage 2's pick throughout (best score 0.201 against 0.2096; "
+              "out-of-family validation success 31-38 % against 47 %; stage 2's pick flown by the trainer's validator on "
+              "the same 32 tracks, seed 0, 4 runs): with two Lissajous figures among 16 out-of-family tracks and 4 runs "
+              "each, the set does not rank these checkpoints as the test sets do. By kind, the gain is in the Fourier "
+              "tracks (90 % against 62 %); the Lissajous tracks fell from 20 % to 10 %: loops between gates do not teach "
+              "the lobes of a figure, and the racing elements stay at 42-44 %.")
+
+
 def loops_stage() -> list[str]:
     """The stage trained on loops (elements_loops) against the second stage's pick (docs/ablation_loops/)."""
     folder = ROOT / "docs" / "ablation_loops"
@@ -467,6 +479,14 @@ def main() -> int:
                   "of a lobe, where the path turns by 150° or more within 2 m of the gate: hairpins between two gates "
                   "side by side are not that element. The final checkpoint trades in-family success (67.1 %) for "
                   "out-of-family (55.2 %). Neither replaces a committed model."]
+    if loops := loops_stage():
+        lines += ["", "## Loops", "",
+                  "`generalist_state_loops.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) "
+                  "for 5·10^7 env-steps with a quarter of the tracks from `elements_loops` (racing elements whose corners "
+                  "are mostly loops: a U-turn beyond one gate and back through another beside it, docs/tracks.md) and "
+                  "stage 2's start poses; its validation set is twice the default (`validation.scale: 2`, 16 + 16 "
+                  "tracks, 4 runs each). 25 runs per track, seed 0; fastest laps on the in-family set's core tracks [s].",
+                  "", *loops, "", LOOPS_TEXT]
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "

@@ -21,3 +21,9 @@ tasks:
 validation:
   runs: 4
   scale: 2               # twice the default validation set: 16 spline + 16 out-of-family tracks
+# Result (docs/results.md, "Loops"; 25 runs per track, seed 0):
+# validation pick at 2.05e7 env-steps: in-family S_pw 0.1969 / 73.9 %, out-of-family 0.1329 / 50.3 %;
+# final (5e7): 0.2205 / 86.3 %, 0.1367 / 52.1 %. Not adopted (validation does not pick the final).
+# Evaluated with: agileflight eval --checkpoint runs/generalist_state_loops/checkpoints/best_val.pt
+#   --tracks configs/testset --runs 25 --seed 0 --json docs/ablation_loops/eval_best_val_testset.json
+#   (and configs/testset_oof -> eval_best_val_testset_oof.json; latest.pt -> eval_final_*.json)
