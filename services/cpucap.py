@@ -7,7 +7,9 @@ of a core to itself (`agileflight bench cluster --worker-cpu` emulates worker ma
 cgroups v2 (unified, /sys/fs/cgroup/cgroup.controllers exists): cpu.max "QUOTA PERIOD".
 cgroups v1: the cpu controller's cpu.cfs_quota_us and cpu.cfs_period_us. Either way the group
 is a new child, agileflight-<pid>-<n>, of this process's own cgroup; close() moves what is
-left in it back there and removes it. Needs root (or a delegated cgroup): available() says
+left in it back there and removes it. Groups that a killed process left behind (its pid gone,
+no process in them) are removed when the next cap is made: on v1 they would hold on to the
+parent's real-time budget, and new groups could then take no Zenoh process. Needs root (or a delegated cgroup): available() says
 whether caps work here and, if not, why. Nothing here imports more than the standard library.
 """
 from __future__ import annotations
@@ -99,6 +101,7 @@ class CpuCap:
                              f"got {fraction!r}")
         self.fraction = fraction
         self.version, self.parent = _parent()
+        remove_stale(self.parent)
         self.path = self.parent / f"agileflight-{os.getpid()}-{next(_COUNTER)}"
         try:
             self.path.mkdir()
@@ -135,7 +138,14 @@ class CpuCap:
 
     def add(self, pid: int) -> None:
         """Move process `pid`, all its threads, into the group."""
-        _write(self.path / "cgroup.procs", str(pid))
+        try:
+            _write(self.path / "cgroup.procs", str(pid))
+        except CapError as e:
+            if self.version == "v1" and e.errno == errno.EINVAL:
+                raise CapError(f"{e}: the group has no real-time budget for the process's SCHED_FIFO threads "
+                               f"(cpu.rt_runtime_us; the parent's, in {self.parent}, is spent by its other groups)",
+                               e.errno) from e
+            raise
 
     def pids(self) -> list[int]:
         return [int(x) for x in (self.path / "cgroup.procs").read_text().split()]
@@ -179,6 +189,35 @@ class CpuCap:
 
     def __repr__(self) -> str:
         return f"CpuCap({self.fraction!r}, {str(self.path)!r})"
+
+
+def remove_stale(parent: Path) -> list[Path]:
+    """Remove the agileflight-<pid>-<n> groups under `parent` whose process is gone and that hold
+    no process (a group still in use is left alone); returns what was removed."""
+    removed = []
+    for d in sorted(parent.glob("agileflight-*-*")):
+        try:
+            pid = int(d.name.split("-")[1])
+        except ValueError:
+            continue
+        if pid == os.getpid() or _alive(pid):
+            continue
+        try:
+            os.rmdir(d)
+        except OSError:
+            continue  # processes still in it (EBUSY), or gone meanwhile
+        removed.append(d)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def available() -> str | None:

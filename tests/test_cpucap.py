@@ -136,3 +136,21 @@ def test_bench_cluster_ideal_and_efficiency():
     assert rows[1]["ideal_env_steps_per_s"] == 400.0 and rows[1]["efficiency"] == 0.75
     assert rows[0]["efficiency"] == 1.0
     assert rows[2]["ideal_env_steps_per_s"] is None and rows[2]["efficiency"] is None  # no 1-worker lag-1 row
+
+
+@needs_caps
+def test_a_group_left_by_a_killed_process_is_removed_when_the_next_cap_is_made():
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait(timeout=30)
+    with CpuCap(0.5) as cap:
+        stale = cap.parent / f"agileflight-{dead.pid}-0"
+        stale.mkdir()  # as a SIGKILLed benchmark leaves its groups
+        mine = cap.parent / f"agileflight-{os.getpid()}-999"
+        mine.mkdir()  # this process's own: left alone
+        try:
+            with CpuCap(0.5):
+                assert not stale.exists() and mine.exists() and cap.path.exists()
+        finally:
+            for d in (stale, mine):
+                if d.exists():
+                    d.rmdir()
