@@ -156,23 +156,12 @@ def stage_table(rows) -> list[str]:
     return lines if len(lines) > 3 else []
 
 
-def std_floor_stage() -> list[str]:
-    """The third stage with a floor on the action std against the second stage's pick (docs/ablation_min_std/)."""
-    folder = ROOT / "docs" / "ablation_min_std"
-    return stage_table([STAGE2,
-                        ("stage 3: `generalist_state_min_std.yaml`, validation pick", folder, "eval_best_val_testset"),
-                        ("stage 3: `generalist_state_min_std.yaml`, final (10^8 env-steps of stage 3)", folder,
-                         "eval_final_testset")])
-
-
-def widened_stage() -> list[str]:
-    """The stage trained on hairpins and starts all round a gate against the second stage's pick
-    (docs/ablation_widened/)."""
-    folder = ROOT / "docs" / "ablation_widened"
-    return stage_table([STAGE2,
-                        ("widened: `generalist_state_widened.yaml`, validation pick", folder, "eval_best_val_testset"),
-                        ("widened: `generalist_state_widened.yaml`, final (5·10^7 env-steps)", folder,
-                         "eval_final_testset")])
+def later_stage(folder: str, label: str, config: str, final: str) -> list[str]:
+    """A later stage's validation pick and final checkpoint (docs/<folder>/eval_best_val_testset*.json,
+    eval_final_testset*.json) against the second stage's pick."""
+    d = ROOT / "docs" / folder
+    return stage_table([STAGE2, (f"{label}: `{config}`, validation pick", d, "eval_best_val_testset"),
+                        (f"{label}: `{config}`, final ({final})", d, "eval_final_testset")])
 
 
 LOOPS_TEXT = ("The validation pick (at 2.05·10^7 env-steps) is about level with stage 2's: worse in-family (73.9 % "
@@ -185,15 +174,6 @@ LOOPS_TEXT = ("The validation pick (at 2.05·10^7 env-steps) is about level with
               "each, the set does not rank these checkpoints as the test sets do. By kind, the gain is in the Fourier "
               "tracks (90 % against 62 %); the Lissajous tracks fell from 20 % to 10 %: loops between gates do not teach "
               "the lobes of a figure, and the racing elements stay at 42-44 %.")
-
-
-def loops_stage() -> list[str]:
-    """The stage trained on loops (elements_loops) against the second stage's pick (docs/ablation_loops/)."""
-    folder = ROOT / "docs" / "ablation_loops"
-    return stage_table([STAGE2,
-                        ("loops: `generalist_state_loops.yaml`, validation pick", folder, "eval_best_val_testset"),
-                        ("loops: `generalist_state_loops.yaml`, final (5·10^7 env-steps)", folder,
-                         "eval_final_testset")])
 
 
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
@@ -453,7 +433,8 @@ def main() -> int:
               "`random_start_gate: 0.25`), or half of them 2 m behind a random gate, facing it (`random_start_gate: 0.5`, "
               "the first stage's setting). The checkpoints are the runs' `step_0050M.pt`; 25 runs per track, seed 0.", "",
               *start_pose_ablation()]
-    if floor := std_floor_stage():
+    if floor := later_stage("ablation_min_std", "stage 3", "generalist_state_min_std.yaml",
+                                "10^8 env-steps of stage 3"):
         lines += ["", "## A floor on the action std", "",
                   "Stage 2 (`generalist_state_any_start.yaml`) went flat on the validation set from about 10^8 env-steps "
                   "on while its action std fell to 0.023. Stage 3 (`generalist_state_min_std.yaml`) continues its "
@@ -464,7 +445,8 @@ def main() -> int:
                   "little better and faster on Figure8, BigS and Kidney, out-of-family no better. The validation "
                   "set (16 tracks, 4 runs each) picks too coarsely to tell such checkpoints apart, and the floor is "
                   "not what the out-of-family tracks need. The committed generalist stays the second stage's pick."]
-    if widened := widened_stage():
+    if widened := later_stage("ablation_widened", "widened", "generalist_state_widened.yaml",
+                                "5·10^7 env-steps"):
         lines += ["", "## Hairpins and starts all round a gate", "",
                   "`generalist_state_widened.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) "
                   "for 5·10^7 env-steps with a quarter of the tracks from `elements_wide` (racing elements with hairpins "
@@ -479,7 +461,7 @@ def main() -> int:
                   "of a lobe, where the path turns by 150° or more within 2 m of the gate: hairpins between two gates "
                   "side by side are not that element. The final checkpoint trades in-family success (67.1 %) for "
                   "out-of-family (55.2 %). Neither replaces a committed model."]
-    if loops := loops_stage():
+    if loops := later_stage("ablation_loops", "loops", "generalist_state_loops.yaml", "5·10^7 env-steps"):
         lines += ["", "## Loops", "",
                   "`generalist_state_loops.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) "
                   "for 5·10^7 env-steps with a quarter of the tracks from `elements_loops` (racing elements whose corners "

@@ -9,8 +9,8 @@ cgroups v1: the cpu controller's cpu.cfs_quota_us and cpu.cfs_period_us. Either 
 is a new child, agileflight-<pid>-<n>, of this process's own cgroup; close() moves what is
 left in it back there and removes it. Groups that a killed process left behind (its pid gone,
 no process in them) are removed when the next cap is made: on v1 they would hold on to the
-parent's real-time budget, and new groups could then take no Zenoh process. Needs root (or a delegated cgroup): available() says
-whether caps work here and, if not, why. Nothing here imports more than the standard library.
+parent's real-time budget, and new groups could then take no Zenoh process. Needs root (or a
+delegated cgroup): available() says whether caps work here and, if not, why. Nothing here imports more than the standard library.
 """
 from __future__ import annotations
 
@@ -212,11 +212,11 @@ def remove_stale(parent: Path) -> list[Path]:
 
 def _alive(pid: int) -> bool:
     try:
-        os.kill(pid, 0)
+        os.kill(pid, 0)  # a PermissionError means it exists too
     except ProcessLookupError:
         return False
     except PermissionError:
-        return True
+        pass
     return True
 
 

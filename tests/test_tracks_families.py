@@ -52,6 +52,15 @@ def test_elements_tracks_carry_racing_elements_and_split_s_pairs_are_stacked():
     assert {"slalom", "s-bend", "ladder", "tight", "split-s"} <= set(seen)
 
 
+def pair_geometry(t, i: int) -> tuple[float, float, float]:
+    """Gate i+1 of track t seen from gate i: the cosine between their pass directions, and its
+    offset across and along gate i's pass direction [m]."""
+    d = t.pass_directions
+    j = (i + 1) % t.num_gates
+    off = t.positions[j, :2] - t.positions[i, :2]
+    return float((d[i] * d[j]).sum()), abs(d[i, 0] * off[1] - d[i, 1] * off[0]), d[i, 0] * off[0] + d[i, 1] * off[1]
+
+
 def test_elements_wide_adds_hairpins_two_gates_side_by_side_passed_in_opposite_directions():
     cfg = load_generator_config("elements_wide")
     gen = make_generator("elements_wide")
@@ -60,14 +69,11 @@ def test_elements_wide_adds_hairpins_two_gates_side_by_side_passed_in_opposite_d
         t = gen(seed)
         assert t.meta["generator"] == "elements_wide"
         assert all(r.ok for r in check_track(t, cfg.check_config(), only=FLYABLE))
-        d = t.pass_directions
         assert t.meta.get("hairpins", []) == sorted(t.meta.get("hairpins", []))
         for i in t.meta.get("hairpins", []):
             hairpins += 1
-            j = (i + 1) % t.num_gates
-            assert (d[i] * d[j]).sum() < -0.95  # passed the other way
-            off = t.positions[j, :2] - t.positions[i, :2]
-            lateral = abs(d[i, 0] * off[1] - d[i, 1] * off[0])  # across gate i's pass direction
+            facing, lateral, _ = pair_geometry(t, i)
+            assert facing < -0.95  # passed the other way
             assert cfg.hairpin_width[0] - 0.06 <= lateral <= cfg.hairpin_width[1] + 0.06  # beside it
     assert hairpins >= 5
     assert "hairpin" not in {k for s in range(30) for k in make_generator("elements")(s).meta["elements"]}
@@ -80,17 +86,13 @@ def test_elements_loops_turn_back_beyond_a_gate_to_one_beside_it_passed_the_othe
     for seed in range(30):
         t = gen(seed)
         assert all(r.ok for r in check_track(t, cfg.check_config(), only=FLYABLE))
-        d = t.pass_directions
         for i in t.meta.get("loops", []):
             loops += 1
-            j = (i + 1) % t.num_gates
-            assert (d[i] * d[j]).sum() < -0.85  # passed the other way (+-0.5 rad)
-            off = t.positions[j, :2] - t.positions[i, :2]
-            lateral = abs(d[i, 0] * off[1] - d[i, 1] * off[0])
+            facing, lateral, ahead = pair_geometry(t, i)
+            assert facing < -0.85  # passed the other way (+-0.5 rad)
             assert cfg.loop_width[0] - 0.06 <= lateral <= cfg.loop_width[1] + 0.06
             # the U-turn lies beyond the first gate: the second is at most loop_reach - loop_return
             # ahead of it along its axis, and nothing stands between them
-            ahead = d[i, 0] * off[0] + d[i, 1] * off[1]
             assert ahead <= cfg.loop_reach[1] - cfg.loop_return[0] + 0.06
     assert loops >= 20
     for kind in ("elements", "elements_wide"):

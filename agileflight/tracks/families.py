@@ -11,8 +11,9 @@ gate, a ladder of climbing gates, a kite corner. These families make such tracks
   corner and side;
 - `elements`: a random polygon whose sides and corners carry racing elements: slalom,
   S-bend, ladder, split-S, tight corner (the hand-designed kind); its training-only
-  variant `elements_wide` adds hairpins and loops (a U-turn between two gates passed in
-  opposite directions, the lobe of a figure).
+  variants add hairpins (`elements_wide`: two gates side by side, passed in opposite
+  directions) and loops (`elements_loops`: the same with the U-turn beyond the first gate,
+  the lobe of a figure).
 
 Each family is a pure function of (config, rng). A candidate is kept when it passes the
 flyability checks (`FLYABLE`: gate spacing, bounds, altitude, start pose, path in bounds
@@ -320,24 +321,19 @@ def _corner_gates(kind: str, prev: np.ndarray, p: np.ndarray, nxt: np.ndarray, r
         top = np.array([p[0], p[1], hi_z])
         bottom = np.array([p[0], p[1], lo_z])
         return [top, bottom], [h_in, h_out]
-    if kind == "hairpin":
-        # a gate at the apex, then one beside it, passed the other way: a U-turn of a few
-        # metres between two consecutive gates, turning to the polygon's inside
+    if kind in ("hairpin", "loop"):
+        # two consecutive gates passed in opposite directions, a U-turn between them to the
+        # polygon's inside: u along the way in, `inside` across it
         turn = (h_out - h_in + math.pi) % (2 * math.pi) - math.pi
-        side = 1.0 if turn >= 0 else -1.0
         u = np.array([math.cos(h_in), math.sin(h_in), 0.0])
-        v = np.array([-u[1], u[0], 0.0])
-        back = p + side * rng.uniform(*cfg.hairpin_width) * v - rng.uniform(0.0, 1.5) * u
-        return [p.copy(), back], [h_in, h_in + math.pi + rng.uniform(-0.25, 0.25)]
-    if kind == "loop":
-        # the lobe of a figure: a gate on the way in, the U-turn beyond it with no gate, a gate
-        # on the way back; the next gate lies behind or beside the last, not ahead of it
-        turn = (h_out - h_in + math.pi) % (2 * math.pi) - math.pi
-        side = 1.0 if turn >= 0 else -1.0
-        u = np.array([math.cos(h_in), math.sin(h_in), 0.0])
-        v = np.array([-u[1], u[0], 0.0])
+        inside = (1.0 if turn >= 0 else -1.0) * np.array([-u[1], u[0], 0.0])
+        if kind == "hairpin":  # a gate at the apex, then one beside it: a U-turn of a few metres
+            back = p + rng.uniform(*cfg.hairpin_width) * inside - rng.uniform(0.0, 1.5) * u
+            return [p.copy(), back], [h_in, h_in + math.pi + rng.uniform(-0.25, 0.25)]
+        # a loop, the lobe of a figure: a gate on the way in, the U-turn beyond it with no gate, a
+        # gate on the way back; the next gate lies behind or beside the last, not ahead of it
         first = p - rng.uniform(*cfg.loop_reach) * u
-        back = p + side * rng.uniform(*cfg.loop_width) * v - rng.uniform(*cfg.loop_return) * u
+        back = p + rng.uniform(*cfg.loop_width) * inside - rng.uniform(*cfg.loop_return) * u
         return [first, back], [h_in, h_in + math.pi + rng.uniform(-0.5, 0.5)]
     return [], []
 

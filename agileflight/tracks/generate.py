@@ -29,7 +29,8 @@ STREAM_NAMES = {STREAM_TRAIN: "train", STREAM_TEST: "test", STREAM_VAL: "validat
 SECTIONS = {"spline": "spline", "spline_wide": "spline_wide", "uniform": "uniform",
             "fourier": "families", "lissajous": "families", "polygon": "families", "elements": "families",
             "elements_wide": "elements_wide", "elements_loops": "elements_loops"}
-FAMILY_OF = {"elements_wide": "elements", "elements_loops": "elements"}  # a kind that is a family's builder with its own section
+# a kind that is a family's builder with its own section
+FAMILY_OF = {"elements_wide": "elements", "elements_loops": "elements"}
 KINDS = tuple(SECTIONS)
 
 
