@@ -116,3 +116,65 @@ def test_holding_a_body_rate_turns_the_attitude_about_the_world_axis_it_names():
     assert not np.allclose(o[0:3], R[:, 0], atol=2e-2)  # it did turn, by 0.04 rad
     assert np.allclose(o[9:12], w_body, atol=5e-2)  # and kept its body rates (motor lag: a few per cent)
     assert np.allclose(o[12:16], a[0].numpy(), atol=1e-6)  # the previous action
+
+
+# ---------------------------------------------------------------- observation_frame: body
+
+def body_env(scene_yaw=0.0, vel=(1.5, -0.5, 0.25)):
+    """The scene of tilted_env (track, drone pose, velocity) turned as a whole by scene_yaw about
+    the world vertical through the origin, with the body-frame observation."""
+    Rs = rot_z(scene_yaw)
+    t = track()
+    turned = Track("line", positions=(Rs @ np.asarray(t.positions).T).T, yaws=np.asarray(t.yaws) + scene_yaw,
+                   gate_size=1.5, bounds=[-30, -30, 0, 30, 30, 10],
+                   start_position=Rs @ np.asarray(t.start_position), start_yaw=scene_yaw)
+    env = RacingEnv(EnvConfig(start_jitter=(0, 0, 0), observation_frame="body"), [turned])
+    env.reset(training=False)
+    R, _ = attitude()
+    R = Rs @ R
+    s = env.sim.state
+    s.pos[0] = torch.tensor(Rs @ np.array([-4.0, 1.0, 3.5]), dtype=torch.float32)
+    s.quat[0] = torch.tensor(_quat_of(R), dtype=torch.float32)
+    s.vel[0] = torch.tensor(Rs @ np.asarray(vel), dtype=torch.float32)
+    s.omega[0] = torch.tensor([0.3, -0.2, 0.5], dtype=torch.float32)
+    return env, R
+
+
+def _quat_of(R):
+    from scipy.spatial.transform import Rotation
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    return [w, x, y, z]
+
+
+def test_body_frame_values_by_hand():
+    env, R = body_env()
+    o = env._observe()[0].double().numpy()
+    assert o.shape == (40,)
+    assert np.allclose(o[0:3], R.T @ [0, 0, 1], atol=1e-5)  # the world's up, seen from the drone
+    assert np.allclose(o[3:6], R.T @ [1, 0, 0], atol=1e-5)  # gate 0 is passed along world +x
+    assert np.allclose(o[6:9], R.T @ [1.5, -0.5, 0.25], atol=1e-5)
+    assert np.allclose(o[9:12], [0.3, -0.2, 0.5], atol=1e-6)  # omega was in the body frame already
+    # top-left corner of gate 0 (0, 0.75, 3.75) seen from (-4, 1, 3.5), then turned into the body
+    assert np.allclose(o[16:19], R.T @ [4.0, -0.25, 0.25], atol=1e-5)
+    # top-left of gate 1 (passed along -x: its left is world -y) minus top-left of gate 0
+    assert np.allclose(o[28:31], R.T @ [10.0, -1.5, 0.0], atol=1e-5)
+
+
+def test_body_frame_is_the_same_however_the_scene_is_turned_and_world_frame_is_not():
+    env = body_env(0.0)[0]
+    a = env._observe()[0]
+    env.cfg.observation_frame = "world"
+    a_world = env._observe()[0]
+    for yaw in (0.9, 2.5, -2.0):
+        env, _ = body_env(yaw)
+        assert torch.allclose(env._observe()[0], a, atol=2e-5)
+        env.cfg.observation_frame = "world"
+        assert not torch.allclose(env._observe()[0], a_world, atol=0.1)
+
+
+def test_body_frame_is_for_the_state_observation():
+    import pytest
+    with pytest.raises(ValueError, match="observation_frame"):
+        EnvConfig(observation_frame="body", observation="vision")
+    with pytest.raises(ValueError, match="observation_frame"):
+        EnvConfig(observation_frame="yaw")

@@ -154,3 +154,23 @@ def test_a_recurrent_actor_is_refused_clearly():
     ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, PPOConfig(network=NetworkConfig(actor="lstm", lstm_hidden=8)))
     with pytest.raises(ValueError, match="LSTM actor"):
         DeployedPolicy.from_ppo(ppo)
+
+
+def test_body_frame_layout_names_the_values_the_env_gives():
+    from agileflight.envs.racing import EnvConfig
+
+    env = RacingEnv(EnvConfig(observation_frame="body", start_jitter=(0, 0, 0)), resolve_tracks(["splits"]), seed=1)
+    obs = env.reset(training=False)
+    for _ in range(5):
+        obs, *_ = env.step(torch.tensor([[0.3, 0.2, -0.1, 0.4]]))
+    entries = observation_entries("body")
+    names = {e["name"]: i for i, e in enumerate(entries)}
+    assert len(names) == 40 and {e["frame"] for e in entries} == {"body", "-"}
+    o, s = obs[0].numpy(), env.sim.state
+    from agileflight.sim.dynamics import rotation_matrix
+    R = rotation_matrix(s.quat)[0].numpy()
+    for k, a in enumerate("xyz"):
+        assert o[names[f"up_{a}"]] == pytest.approx(R[2, k], abs=1e-5)
+        assert o[names[f"vel_{a}"]] == pytest.approx((R.T @ s.vel[0].numpy())[k], abs=1e-4)
+    axis = [o[names[f"next_gate_axis_{a}"]] for a in "xyz"]
+    assert sum(v * v for v in axis) == pytest.approx(1.0, abs=1e-5)

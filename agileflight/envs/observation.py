@@ -1,8 +1,13 @@
-"""The paper's 40-value state observation.
+"""The paper's 40-value state observation, in the world frame or in the body frame.
 
-[R_WB first two columns (6), v (3), omega (3), previous action (4),
+frame "world" (the paper's): [R_WB first two columns (6), v (3), omega (3), previous action (4),
  drone-to-corner vectors of the next gate (12), corner-to-corner vectors from the next gate to
  the one after (12)]. Velocities and vectors are in the world frame, omega in the body frame.
+frame "body": the same values seen from the drone, [world up (3), the next gate's pass
+ direction (3), v, omega, previous action, the 24 corner vectors], every vector in the body
+ frame. Flight is the same whichever way a track is turned about the vertical; in the world
+ frame the policy has to learn that for every heading, in the body frame a layout looks the
+ same whichever way it is turned (gravity, the one direction that matters, is observed).
 Corners are always ordered top-left, top-right, bottom-right, bottom-left as seen when
 flying through the gate.
 """
@@ -10,6 +15,7 @@ from __future__ import annotations
 
 import torch
 
+from agileflight.sim.dynamics import rotation_matrix
 from agileflight.sim.gates import Gates
 
 OBS_DIM = 40
@@ -17,6 +23,7 @@ OBS_DIM = 40
 # the paper's [R~, v, w] beside the image embedding (section "Policy Learning: From State to Vision")
 PROPRIO_DIM = 12
 ACTION_DIM = 4  # the previous action follows them in the observation
+FRAMES = ("world", "body")
 
 
 def gate_corners(gates: Gates) -> torch.Tensor:
@@ -40,12 +47,15 @@ def state_observation(
     corners: torch.Tensor,
     next_gate: torch.Tensor,
     gate_count: torch.Tensor,
+    frame: str = "world",
 ) -> torch.Tensor:
     n = pos.shape[0]
     rows = torch.arange(n, device=pos.device)
     after = (next_gate + 1) % gate_count
     c1 = corners[rows, next_gate]  # [N, 4, 3]
     c2 = corners[rows, after]
+    if frame == "body":
+        return _body_observation(quat, vel, omega, prev_action, pos, c1, c2)
     w, x, y, z = quat.unbind(-1)
     # first two columns of R_WB
     rot = torch.stack(
@@ -54,3 +64,15 @@ def state_observation(
     return torch.cat(
         [rot, vel, omega, prev_action, (c1 - pos[:, None, :]).reshape(n, 12), (c2 - c1).reshape(n, 12)], -1
     )
+
+
+def _body_observation(quat, vel, omega, prev_action, pos, c1, c2) -> torch.Tensor:
+    n = pos.shape[0]
+    rot = rotation_matrix(quat)  # R_WB
+    # the pass direction is left x up of the opening: (top-left - top-right) x (top-left - bottom-left)
+    axis = torch.linalg.cross(c1[:, 0] - c1[:, 1], c1[:, 0] - c1[:, 3])
+    axis = axis / axis.norm(dim=-1, keepdim=True)
+    world = torch.cat([vel[:, None, :], axis[:, None, :], c1 - pos[:, None, :], c2 - c1], 1)  # [N, 10, 3]
+    body = world @ rot  # each row v^T R_WB = (R_WB^T v)^T: the vector in the body frame
+    up = rot[:, 2, :]  # R_WB^T e_z: the third row of R_WB
+    return torch.cat([up, body[:, 1], body[:, 0], omega, prev_action, body[:, 2:].reshape(n, 24)], -1)

@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from agileflight.config import require
-from agileflight.envs.observation import OBS_DIM, gate_corners, state_observation
+from agileflight.envs.observation import FRAMES, OBS_DIM, gate_corners, state_observation
 from agileflight.envs.reward import TERMS, RewardConfig, StepOutcome, reward_terms
 from agileflight.envs.vision_reward import view_quality, vision_reward_terms
 from agileflight.render.gates import GateImageConfig, GateRenderer
@@ -60,6 +60,9 @@ class EnvConfig:
     start_pose_heading_deg: float = 60.0  # yaw at most this far off facing the gate
     max_gates: int = 10  # gate rows are padded to this width so any track fits a slot
     observation: str = "state"  # state | vision (also render env.image every step)
+    # world (the paper's) | body: the state observation's vectors seen from the drone, so that a
+    # layout looks the same however it is turned about the vertical (envs/observation.py)
+    observation_frame: str = "world"
     # the onboard image (camera, gates drawn, grey levels); its camera's tilt is also the
     # optical axis of the VB reward's view factor, whichever the observation
     image: GateImageConfig = field(default_factory=GateImageConfig)
@@ -67,6 +70,11 @@ class EnvConfig:
     def __post_init__(self) -> None:
         require(self.observation in OBSERVATIONS, "observation",
                 f"unknown {self.observation!r} (known: {', '.join(OBSERVATIONS)})")
+        require(self.observation_frame in FRAMES, "observation_frame",
+                f"unknown {self.observation_frame!r} (known: {', '.join(FRAMES)})")
+        # the vision actor reads the state's first values as [R~, v, w]; in the body frame they differ
+        require(self.observation_frame == "world" or self.observation == "state", "observation_frame",
+                "body is for the state observation (the vision actor reads the world-frame [R~, v, w])")
         require(self.max_steps > 0, "max_steps", f"must be positive, got {self.max_steps}")
         require(all(j >= 0 for j in self.start_jitter), "start_jitter", "must be >= 0")
         require(0.0 <= self.random_start_gate <= 1.0, "random_start_gate", "must be in [0, 1]")
@@ -238,7 +246,8 @@ class RacingEnv:
 
     def _observe(self) -> torch.Tensor:
         s = self.sim.state
-        return state_observation(s.quat, s.vel, s.omega, self.action, s.pos, self.corners, self.next_gate, self.gates.count)
+        return state_observation(s.quat, s.vel, s.omega, self.action, s.pos, self.corners, self.next_gate,
+                                 self.gates.count, self.cfg.observation_frame)
 
     def _render(self) -> None:
         """The onboard image of every slot as it is now (observation: vision only)."""

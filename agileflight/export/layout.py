@@ -23,23 +23,30 @@ def _entry(name: str, unit: str, frame: str, meaning: str, lo: float | None = No
             "range": None if lo is None else [lo, hi]}
 
 
-def observation_entries() -> list[dict]:
-    """The 40 inputs in order; `range` is a hard bound where one exists, else null."""
+def observation_entries(frame: str = "world") -> list[dict]:
+    """The 40 inputs in order (env.observation_frame: world or body); `range` is a hard bound
+    where one exists, else null."""
     out = []
-    for col, axis in ((0, "x"), (1, "y")):
-        for row in range(3):
-            out.append(_entry(f"R_WB[{row}][{col}]", "1", "world",
-                              f"body {axis} axis in the world frame (column {col} of R_WB), {AXES[row]} component",
-                              -1.0, 1.0))
-    out += [_entry(f"vel_{a}", "m/s", "world", f"linear velocity, {a}") for a in AXES]
+    if frame == "world":
+        for col, axis in ((0, "x"), (1, "y")):
+            for row in range(3):
+                out.append(_entry(f"R_WB[{row}][{col}]", "1", "world",
+                                  f"body {axis} axis in the world frame (column {col} of R_WB), {AXES[row]} component",
+                                  -1.0, 1.0))
+    else:
+        out += [_entry(f"up_{a}", "1", "body", f"the world's up direction in the body frame (row 2 of R_WB), {a}",
+                       -1.0, 1.0) for a in AXES]
+        out += [_entry(f"next_gate_axis_{a}", "1", "body", f"the next gate's pass direction (unit), {a}", -1.0, 1.0)
+                for a in AXES]
+    out += [_entry(f"vel_{a}", "m/s", frame, f"linear velocity, {a}") for a in AXES]
     out += [_entry(f"omega_{a}", "rad/s", "body", f"body rate about body {a}") for a in AXES]
     out += [_entry(f"prev_action_{n}", "1", "-", f"previous action entry {i} (as applied: clamped)", -1.0, 1.0)
             for i, n in enumerate(("thrust", "roll_rate", "pitch_rate", "yaw_rate"))]
     for c in CORNERS:
-        out += [_entry(f"next_gate_{c}_minus_drone_{a}", "m", "world",
+        out += [_entry(f"next_gate_{c}_minus_drone_{a}", "m", frame,
                        f"{c} corner of the next gate's opening minus the drone position, {a}") for a in AXES]
     for c in CORNERS:
-        out += [_entry(f"gate_after_{c}_minus_next_gate_{c}_{a}", "m", "world",
+        out += [_entry(f"gate_after_{c}_minus_next_gate_{c}_{a}", "m", frame,
                        f"{c} corner of the gate after the next minus the same corner of the next gate, {a}")
                 for a in AXES]
     return out
@@ -60,7 +67,7 @@ def action_entries(env_cfg: EnvConfig) -> list[dict]:
 
 
 def layout(env_cfg: EnvConfig, norm: RunningNorm, source: str, env_steps: int, fmt: str) -> dict:
-    entries = observation_entries()
+    entries = observation_entries(env_cfg.observation_frame)
     std = torch.sqrt(norm.var + norm.eps).tolist()
     for e, m, s in zip(entries, norm.mean.tolist(), std):
         # what the folded normalization does with the raw value: (x - mean) / std, clipped to +-clip
