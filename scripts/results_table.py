@@ -176,6 +176,14 @@ LOOPS_TEXT = ("The validation pick (at 2.05·10^7 env-steps) is about level with
               "the lobes of a figure, and the racing elements stay at 42-44 %.")
 
 
+UNIFORM_MIX_TEXT = ("Far more turn-back pairs in training did not teach the turn round: the validation pick (at 1.54·10^7 "
+                    "env-steps, the run's best validation score 0.194) is level with the loops stage's (in-family 73.9 % "
+                    "both, out-of-family 51.5 % against 50.3 %, S_pw 0.1372 against 0.1329), the Lissajous tracks stay at "
+                    "16 % (loops 8 %, stage 2 20 %) and the racing elements at 41 %; the final checkpoint is worse on both "
+                    "sets. What the policy lacks on the lobes of a figure is not experience of gates that lie behind the "
+                    "last one. Neither checkpoint replaces a committed model.")
+
+
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     """Per core track: the generalist zero-shot, fine-tuned and the specialist (each on that
     track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
@@ -469,6 +477,14 @@ def main() -> int:
                   "stage 2's start poses; its validation set is twice the default (`validation.scale: 2`, 16 + 16 "
                   "tracks, 4 runs each). 25 runs per track, seed 0; fastest laps on the in-family set's core tracks [s].",
                   "", *loops, "", LOOPS_TEXT]
+    if mix := later_stage("ablation_uniform_mix", "uniform mix", "generalist_state_uniform_mix.yaml", "5·10^7 env-steps"):
+        lines += ["", "## The uniform generator in the mix", "",
+                  "`generalist_state_uniform_mix.yaml` is the loops stage with a fifth of the tracks drawn by the "
+                  "paper's uniform generator (in place of spline tracks): gates anywhere in the arena with any heading, "
+                  "74 % of their consecutive pairs turn-backs against 17 % in `elements_loops` and 45 % in Lissajous "
+                  "figures (docs/turn_backs.json). Same start model, budget, seed and validation set as the loops "
+                  "stage. 25 runs per track, seed 0; fastest laps on the in-family set's core tracks [s].", "",
+                  *mix, "", UNIFORM_MIX_TEXT]
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "
