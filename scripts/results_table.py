@@ -156,12 +156,34 @@ def stage_table(rows) -> list[str]:
     return lines if len(lines) > 3 else []
 
 
-def later_stage(folder: str, label: str, config: str, final: str) -> list[str]:
-    """A later stage's validation pick and final checkpoint (docs/<folder>/eval_best_val_testset*.json,
-    eval_final_testset*.json) against the second stage's pick."""
+def later_stage(folder: str, label: str, config: str, final: str, title: str, intro: str, text: str) -> list[str]:
+    """The section of a later stage: its validation pick and final checkpoint
+    (docs/<folder>/eval_best_val_testset*.json, eval_final_testset*.json) against the second stage's
+    pick, between the stage's description and what it showed; empty while the JSONs are missing."""
     d = ROOT / "docs" / folder
-    return stage_table([STAGE2, (f"{label}: `{config}`, validation pick", d, "eval_best_val_testset"),
-                        (f"{label}: `{config}`, final ({final})", d, "eval_final_testset")])
+    table = stage_table([STAGE2, (f"{label}: `{config}`, validation pick", d, "eval_best_val_testset"),
+                         (f"{label}: `{config}`, final ({final})", d, "eval_final_testset")])
+    if not table:
+        return []
+    return ["", f"## {title}", "", f"{intro} 25 runs per track, seed 0; fastest laps on the in-family set's core "
+            "tracks [s].", "", *table, "", text]
+
+
+MIN_STD_TEXT = ("The floor made the validation score rise (0.203 at best in stage 2, its pick; 0.220 in stage 3, at "
+                "5.63·10^7 env-steps; it fell again after 6·10^7), but the test sets did not follow: in-family a "
+                "little better and faster on Figure8, BigS and Kidney, out-of-family no better. The validation "
+                "set (16 tracks, 4 runs each) picks too coarsely to tell such checkpoints apart, and the floor is "
+                "not what the out-of-family tracks need. The committed generalist stays the second stage's pick.")
+
+
+WIDENED_TEXT = ("Its validation pick (at 2.05·10^7 env-steps) flies more out-of-family runs than stage 2's (52.8 % "
+                "against 49.0 %, S_pw 0.1397 against 0.1288) at the same in-family success (77.4 % against 77.5 %), "
+                "and flies SplitS again in a quarter of the runs. The gain is in the Fourier tracks (99 % against 62 %); "
+                "the Lissajous tracks fell to 2.5 % (from 20 %), the published layouts stay at about 0 and the racing "
+                "elements at 43 %. Flown on the Lissajous tracks, the policy crashes into a gate that sits at the apex "
+                "of a lobe, where the path turns by 150° or more within 2 m of the gate: hairpins between two gates "
+                "side by side are not that element. The final checkpoint trades in-family success (67.1 %) for "
+                "out-of-family (55.2 %). Neither replaces a committed model.")
 
 
 LOOPS_TEXT = ("The validation pick (at 2.05·10^7 env-steps) is about level with stage 2's: worse in-family (73.9 % "
@@ -441,50 +463,32 @@ def main() -> int:
               "`random_start_gate: 0.25`), or half of them 2 m behind a random gate, facing it (`random_start_gate: 0.5`, "
               "the first stage's setting). The checkpoints are the runs' `step_0050M.pt`; 25 runs per track, seed 0.", "",
               *start_pose_ablation()]
-    if floor := later_stage("ablation_min_std", "stage 3", "generalist_state_min_std.yaml",
-                                "10^8 env-steps of stage 3"):
-        lines += ["", "## A floor on the action std", "",
-                  "Stage 2 (`generalist_state_any_start.yaml`) went flat on the validation set from about 10^8 env-steps "
-                  "on while its action std fell to 0.023. Stage 3 (`generalist_state_min_std.yaml`) continues its "
-                  "2·10^8 snapshot with `network.min_std: 0.05` and nothing else changed. 25 runs per track, seed 0; "
-                  "fastest laps on the in-family set's core tracks [s].", "", *floor,
-                  "", "The floor made the validation score rise (0.203 at best in stage 2, its pick; 0.220 in stage 3, at "
-                  "5.63·10^7 env-steps; it fell again after 6·10^7), but the test sets did not follow: in-family a "
-                  "little better and faster on Figure8, BigS and Kidney, out-of-family no better. The validation "
-                  "set (16 tracks, 4 runs each) picks too coarsely to tell such checkpoints apart, and the floor is "
-                  "not what the out-of-family tracks need. The committed generalist stays the second stage's pick."]
-    if widened := later_stage("ablation_widened", "widened", "generalist_state_widened.yaml",
-                                "5·10^7 env-steps"):
-        lines += ["", "## Hairpins and starts all round a gate", "",
-                  "`generalist_state_widened.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) "
-                  "for 5·10^7 env-steps with a quarter of the tracks from `elements_wide` (racing elements with hairpins "
-                  "and more tight corners, docs/tracks.md) and random start poses up to 15 m from a gate and up to 150° "
-                  "off its axis, so that some start behind it; its validation set is flown with 8 runs per track. "
-                  "25 runs per track, seed 0; fastest laps on the in-family set's core tracks [s].", "", *widened,
-                  "", "Its validation pick (at 2.05·10^7 env-steps) flies more out-of-family runs than stage 2's (52.8 % "
-                  "against 49.0 %, S_pw 0.1397 against 0.1288) at the same in-family success (77.4 % against 77.5 %), "
-                  "and flies SplitS again in a quarter of the runs. The gain is in the Fourier tracks (99 % against 62 %); "
-                  "the Lissajous tracks fell to 2.5 % (from 20 %), the published layouts stay at about 0 and the racing "
-                  "elements at 43 %. Flown on the Lissajous tracks, the policy crashes into a gate that sits at the apex "
-                  "of a lobe, where the path turns by 150° or more within 2 m of the gate: hairpins between two gates "
-                  "side by side are not that element. The final checkpoint trades in-family success (67.1 %) for "
-                  "out-of-family (55.2 %). Neither replaces a committed model."]
-    if loops := later_stage("ablation_loops", "loops", "generalist_state_loops.yaml", "5·10^7 env-steps"):
-        lines += ["", "## Loops", "",
-                  "`generalist_state_loops.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) "
-                  "for 5·10^7 env-steps with a quarter of the tracks from `elements_loops` (racing elements whose corners "
-                  "are mostly loops: a U-turn beyond one gate and back through another beside it, docs/tracks.md) and "
-                  "stage 2's start poses; its validation set is twice the default (`validation.scale: 2`, 16 + 16 "
-                  "tracks, 4 runs each). 25 runs per track, seed 0; fastest laps on the in-family set's core tracks [s].",
-                  "", *loops, "", LOOPS_TEXT]
-    if mix := later_stage("ablation_uniform_mix", "uniform mix", "generalist_state_uniform_mix.yaml", "5·10^7 env-steps"):
-        lines += ["", "## The uniform generator in the mix", "",
-                  "`generalist_state_uniform_mix.yaml` is the loops stage with a fifth of the tracks drawn by the "
-                  "paper's uniform generator (in place of spline tracks): gates anywhere in the arena with any heading, "
-                  "74 % of their consecutive pairs turn-backs against 17 % in `elements_loops` and 45 % in Lissajous "
-                  "figures (docs/turn_backs.json). Same start model, budget, seed and validation set as the loops "
-                  "stage. 25 runs per track, seed 0; fastest laps on the in-family set's core tracks [s].", "",
-                  *mix, "", UNIFORM_MIX_TEXT]
+    lines += later_stage(
+        "ablation_min_std", "stage 3", "generalist_state_min_std.yaml", "10^8 env-steps of stage 3",
+        "A floor on the action std",
+        "Stage 2 (`generalist_state_any_start.yaml`) went flat on the validation set from about 10^8 env-steps on while "
+        "its action std fell to 0.023. Stage 3 (`generalist_state_min_std.yaml`) continues its 2·10^8 snapshot with "
+        "`network.min_std: 0.05` and nothing else changed.", MIN_STD_TEXT)
+    lines += later_stage(
+        "ablation_widened", "widened", "generalist_state_widened.yaml", "5·10^7 env-steps",
+        "Hairpins and starts all round a gate",
+        "`generalist_state_widened.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) for "
+        "5·10^7 env-steps with a quarter of the tracks from `elements_wide` (racing elements with hairpins and more tight corners, docs/tracks.md) and "
+        "random start poses up to 15 m from a gate and up to 150° off its axis, so that some start behind it; its "
+        "validation set is flown with 8 runs per track.", WIDENED_TEXT)
+    lines += later_stage(
+        "ablation_loops", "loops", "generalist_state_loops.yaml", "5·10^7 env-steps", "Loops",
+        "`generalist_state_loops.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) for "
+        "5·10^7 env-steps with a quarter of the tracks from `elements_loops` (racing elements whose corners are mostly loops: a U-turn beyond one gate "
+        "and back through another beside it, docs/tracks.md) and stage 2's start poses; its validation set is twice "
+        "the default (`validation.scale: 2`, 16 + 16 tracks, 4 runs each).", LOOPS_TEXT)
+    lines += later_stage(
+        "ablation_uniform_mix", "uniform mix", "generalist_state_uniform_mix.yaml", "5·10^7 env-steps",
+        "The uniform generator in the mix",
+        "`generalist_state_uniform_mix.yaml` is the loops stage with a fifth of the tracks drawn by the paper's uniform generator (in place of spline "
+        "tracks): gates anywhere in the arena with any heading, 74 % of their consecutive pairs turn-backs against "
+        "17 % in `elements_loops` and 45 % in Lissajous figures (docs/turn_backs.json). Same start model, budget, seed "
+        "and validation set as the loops stage.", UNIFORM_MIX_TEXT)
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "
