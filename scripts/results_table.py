@@ -245,7 +245,15 @@ ABLATION_ROWS = (
     ("generalist_state_lstm", "LSTM actor", "−13.40 % S_pw against the MLP"),
     ("eap", "Environment as Policy", "S_pw 0.0222, success 2.4 %"),
     ("generalist_state_no_random_start", "Kalman, `random_start_gate: 0`", "the paper's setting"),
+    ("generalist_state_body_frame", "Kalman, `observation_frame: body`", "the paper's is in the world frame"),
     ("models/st_splits", "single track (SplitS)", "a specialist flies no other track"),
+)
+# Rows that change one setting of the main row: (experiment, what it asks, the main row's setting, the row's).
+SETTINGS = (
+    ("generalist_state_no_random_start", "Where training episodes start", "`random_start_gate: 0.5`",
+     "with every episode at gate 0 as in the paper"),
+    ("generalist_state_body_frame", "The observation's frame", "the paper's world frame",
+     "with the state observation in the body frame"),
 )
 # The paper's directions: row a's in-family S_pw against row b's, and the sign it reports.
 ABLATION_CLAIMS = (
@@ -323,17 +331,20 @@ def ablations() -> list[str]:
         lines.append(f"| {text} | {ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %) | {verdict} |")
     if eap := eap_laps():
         lines += ["", eap]
-    if start := start_gate_effect():
-        lines += ["", start]
+    for other, title, main_is, other_is in SETTINGS:
+        if effect := against_main(other, title, main_is, other_is):
+            lines += ["", effect]
+    if laps := final_laps("generalist_state_body_frame"):
+        lines += ["", laps]
     if missing:
         lines += ["", "Not run yet: " + ", ".join(missing) + "."]
     return lines
 
 
-def start_gate_effect(main: str = "generalist_state_paper", without: str = "generalist_state_no_random_start") -> str:
-    """What `random_start_gate: 0.5` (half the training episodes start 2 m before a random gate, the
-    project's setting) does against 0 (every episode at gate 0, the paper's): both test sets, mean over seeds."""
-    m, w = _ablation_seeds(main), _ablation_seeds(without)
+def against_main(other: str, title: str, main_is: str, other_is: str, main: str = "generalist_state_paper") -> str:
+    """The main row against a row that changes one setting of it: both test sets, mean over seeds.
+    main_is / other_is: what the setting is in each, as the sentence names it."""
+    m, w = _ablation_seeds(main), _ablation_seeds(other)
     if not m or not w:
         return ""
 
@@ -344,9 +355,30 @@ def start_gate_effect(main: str = "generalist_state_paper", without: str = "gene
         a, b = mean(m, key, "s_pw"), mean(w, key, "s_pw")
         parts.append(f"{name} S_pw {a:.4f} against {b:.4f} ({(a / b - 1) * 100:+.1f} %), success "
                      f"{mean(m, key, 'success_rate'):.1%} against {mean(w, key, 'success_rate'):.1%}")
-    return (f"Where training episodes start: the main row (`random_start_gate: 0.5`, {len(m)} seeds) against the same "
-            f"with every episode at gate 0 as in the paper (`{without}`, {len(w)} seed{'s' if len(w) > 1 else ''}): "
-            + "; ".join(parts) + ".")
+    return (f"{title}: the main row ({main_is}, {len(m)} seeds) against the same {other_is} (`{other}`, {len(w)} "
+            f"seed{'s' if len(w) > 1 else ''}): " + "; ".join(parts) + ".")
+
+
+def final_laps(row: str, main: str = "generalist_state_paper") -> str:
+    """A row's final checkpoints (docs/ablations/<row>_s<seed>_final.json) on both test sets and the core
+    tracks' fastest laps, beside the main row's finals: whether the validation pick left speed behind."""
+    def finals(name):
+        return [json.loads(p.read_text()) for p in sorted((ROOT / "docs" / "ablations").glob(f"{name}_s*_final.json"))]
+    r, m = finals(row), finals(main)
+    if not r or not m:
+        return ""
+
+    def summary(runs):
+        sets = [{Path(x["name"]).name: x for x in f["sets"]} for f in runs]
+        cells = [f"{sum(s[k][q] for s in sets) / len(sets):{fmt}}" for k in ("testset", "testset_oof")
+                 for q, fmt in (("s_pw", ".4f"), ("success_rate", ".1%"))]
+        laps = []
+        for c in CORE:
+            v = [t["fastest_lap_s"] for f in runs for t in f["tracks"] if t["name"] == c and t["success_rate"] > 0]
+            laps.append(f"{c} " + (f"{min(v):.2f}-{max(v):.2f} s" if len(v) > 1 else f"{v[0]:.2f} s" if v else "not flown"))
+        return f"in-family {cells[0]} / {cells[1]}, out-of-family {cells[2]} / {cells[3]}, fastest laps " + ", ".join(laps)
+    return (f"The final checkpoints (5·10^7 env-steps), mean over seeds: `{row}` ({len(r)} seed"
+            f"{'s' if len(r) > 1 else ''}) {summary(r)}; the main row ({len(m)} seeds) {summary(m)}.")
 
 
 def eap_laps(eap: str = "eap", main: str = "generalist_state_paper") -> str:
