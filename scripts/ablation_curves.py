@@ -2,6 +2,7 @@
 
 - docs/ablations/switching_curves.png: validation S_pw over env-steps for the switching rules
   (Kalman, Spearman, random, never), in-family and out-of-family, one line per seed.
+- docs/ablations/frame_curves.png: the same for the main row in the world frame and in the body frame.
 - docs/ablations/forgetting.png: the forgetting run's success on each core track over
   env-steps, the track being trained at the time shaded.
 
@@ -28,6 +29,7 @@ OUT = ROOT / "docs" / "ablations"
 CURVES = OUT / "curves"
 SWITCHING = (("generalist_state_paper", "Kalman"), ("generalist_state_spearman", "Spearman"),
              ("generalist_state_random_switch", "random"), ("generalist_state_no_switch", "never"))
+FRAMES = (("generalist_state_paper", "world frame (the paper's)"), ("generalist_state_body_frame", "body frame"))
 FORGETTING = "forgetting"
 
 
@@ -44,7 +46,7 @@ def extract(run_dir: Path) -> dict:
 
 def refresh(runs_dir: Path, curves: Path = CURVES) -> list[Path]:
     curves.mkdir(parents=True, exist_ok=True)
-    names = [n for n, _ in SWITCHING]
+    names = [n for n, _ in SWITCHING + FRAMES]
     wrote = []
     for d in sorted(runs_dir.glob("*")):
         seedless = d.name.rsplit("_s", 1)[0]
@@ -62,13 +64,14 @@ def _load(name: str, curves: Path) -> dict | None:
     return json.loads(p.read_text()) if p.is_file() else None
 
 
-def plot_switching(out: Path, curves: Path = CURVES) -> Path | None:
+def plot_rows(rows, title: str, out: Path, curves: Path = CURVES) -> Path | None:
+    """Validation S_pw over env-steps of the rows ((experiment, label), ...), in- and out-of-family."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    runs = [(label, i, c) for i, (name, label) in enumerate(SWITCHING)
+    runs = [(label, i, c) for i, (name, label) in enumerate(rows)
             for c in (json.loads(p.read_text()) for p in sorted(curves.glob(f"{name}_s*.json")))]
     if not runs:
         return None
@@ -81,13 +84,13 @@ def plot_switching(out: Path, curves: Path = CURVES) -> Path | None:
             ax.plot(x, c[f"val_{fam}_s_pw"], color=colors[i], marker=".", lw=1,
                     label=None if label in seen else label)
         seen.add(label)
-    for ax, title in zip(axes, ("in-family validation tracks", "out-of-family validation tracks")):
-        ax.set_title(title, fontsize=10)
+    for ax, part in zip(axes, ("in-family validation tracks", "out-of-family validation tracks")):
+        ax.set_title(part, fontsize=10)
         ax.set_xlabel("env-steps [M]")
         ax.set_ylabel("validation S_pw")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.suptitle("Switching rules over training (one line per seed; validation set, never a test set)", fontsize=10)
+    fig.suptitle(f"{title} (one line per seed; validation set, never a test set)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
@@ -129,7 +132,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     for p in refresh(Path(args.runs_dir)):
         print(f"curves: {p.relative_to(ROOT)}")
-    for fig in (plot_switching(OUT / "switching_curves.png"), plot_forgetting(OUT / "forgetting.png")):
+    for fig in (plot_rows(SWITCHING, "Switching rules over training", OUT / "switching_curves.png"),
+                plot_rows(FRAMES, "The observation's frame over training", OUT / "frame_curves.png"),
+                plot_forgetting(OUT / "forgetting.png")):
         if fig:
             print(f"figure: {fig.relative_to(ROOT)}")
     return 0

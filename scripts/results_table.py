@@ -410,6 +410,8 @@ def ablation_figures() -> list[str]:
     figs = ((ROOT / "docs" / "ablations" / "switching_curves.png",
              "Validation S_pw over training for the switching rules (the validation set, every 5·10^6 env-steps; "
              "never a test set):"),
+            (ROOT / "docs" / "ablations" / "frame_curves.png",
+             "Validation S_pw over training for the main row in the world frame and in the body frame:"),
             (ROOT / "docs" / "ablations" / "forgetting.png",
              "The forgetting run: success on each core track while the four are trained one after another:"))
     lines = []

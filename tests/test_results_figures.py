@@ -228,6 +228,7 @@ def test_ablation_curves_extract_the_validation_records_and_draw_both_figures(tm
     assert paper["env_steps"] == [200, 400] and paper["val_in_s_pw"] == [0.2, 0.1] and paper["sequence"] == []
     f = json.loads((curves / "forgetting.json").read_text())
     assert f["sequence"] == ["figure8", "bigs"] and f["val_track_bigs_success"] == [0.0, 0.0]
-    for plot, name in ((mod.plot_switching, "s.png"), (mod.plot_forgetting, "f.png")):
+    for plot, name in ((lambda out, c: mod.plot_rows(mod.SWITCHING, "switching", out, c), "s.png"),
+                       (mod.plot_forgetting, "f.png")):
         out = plot(tmp_path / name, curves)
         assert out.stat().st_size > 10_000 and out.read_bytes()[:4] == b"\x89PNG"
