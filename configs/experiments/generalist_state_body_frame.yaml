@@ -10,3 +10,7 @@ extends: generalist_state_paper.yaml
 run: generalist_state_body_frame
 env:
   observation_frame: body
+# Result (docs/results.md, "The paper's ablations"; 5e7 env-steps, seed 0; 25 runs per track, seed 0):
+# validation pick at 1.54e7: in-family S_pw 0.2319 / 82.5 %, out-of-family 0.0509 / 17.4 %;
+# final: 0.2536 / 82.5 %, 0.0769 / 23.6 % (the main row, world frame, 3 seeds: 0.1889 / 71.4 %, 0.0497 / 17.2 %).
+# Evaluated with: agileflight experiment eval generalist_state_body_frame --seeds 0
