@@ -269,9 +269,9 @@ ABLATION_CLAIMS = (
 )
 
 
-def _ablation_seeds(name: str) -> list[dict]:
-    """docs/ablations/<name>_s<seed>.json (the validation-picked checkpoint), one per seed; for a
-    committed model (models/<model>), its own eval_testset.json and eval_testset_oof.json. Each:
+def _ablation_seeds(name: str, checkpoint: str = "") -> list[dict]:
+    """docs/ablations/<name>_s<seed><checkpoint>.json, one per seed: the validation-picked checkpoint
+    (checkpoint "") or the final one ("_final"); for a committed model (models/<model>), its own eval_testset.json and eval_testset_oof.json. Each:
     {set name: that set's summary, env_steps, tracks: every track's row (core tracks are in-family)}."""
     if name.startswith("models/"):
         paths = [ROOT / name / f"eval_{s}.json" for s in ("testset", "testset_oof")]
@@ -280,8 +280,8 @@ def _ablation_seeds(name: str) -> list[dict]:
         a, b = (json.loads(p.read_text()) for p in paths)
         return [{"testset": a, "testset_oof": b, "env_steps": a.get("env_steps", 0), "tracks": a["tracks"] + b["tracks"]}]
     out = []
-    for p in sorted((ROOT / "docs" / "ablations").glob(f"{name}_s*.json")):
-        if p.stem.removeprefix(f"{name}_s").isdigit():
+    for p in sorted((ROOT / "docs" / "ablations").glob(f"{name}_s*{checkpoint}.json")):
+        if p.stem.removeprefix(f"{name}_s").removesuffix(checkpoint).isdigit():
             r = json.loads(p.read_text())
             out.append({Path(x["name"]).name: x for x in r["sets"]} | {"env_steps": r.get("env_steps", 0),
                                                                     "tracks": r["tracks"]})
@@ -362,19 +362,16 @@ def against_main(other: str, title: str, main_is: str, other_is: str, main: str 
 def final_laps(row: str, main: str = "generalist_state_paper") -> str:
     """A row's final checkpoints (docs/ablations/<row>_s<seed>_final.json) on both test sets and the core
     tracks' fastest laps, beside the main row's finals: whether the validation pick left speed behind."""
-    def finals(name):
-        return [json.loads(p.read_text()) for p in sorted((ROOT / "docs" / "ablations").glob(f"{name}_s*_final.json"))]
-    r, m = finals(row), finals(main)
+    r, m = _ablation_seeds(row, "_final"), _ablation_seeds(main, "_final")
     if not r or not m:
         return ""
 
-    def summary(runs):
-        sets = [{Path(x["name"]).name: x for x in f["sets"]} for f in runs]
-        cells = [f"{sum(s[k][q] for s in sets) / len(sets):{fmt}}" for k in ("testset", "testset_oof")
+    def summary(seeds):
+        cells = [f"{sum(x[k][q] for x in seeds) / len(seeds):{fmt}}" for k in ("testset", "testset_oof")
                  for q, fmt in (("s_pw", ".4f"), ("success_rate", ".1%"))]
         laps = []
         for c in CORE:
-            v = [t["fastest_lap_s"] for f in runs for t in f["tracks"] if t["name"] == c and t["success_rate"] > 0]
+            v = [t["fastest_lap_s"] for x in seeds for t in x["tracks"] if t["name"] == c and t["success_rate"] > 0]
             laps.append(f"{c} " + (f"{min(v):.2f}-{max(v):.2f} s" if len(v) > 1 else f"{v[0]:.2f} s" if v else "not flown"))
         return f"in-family {cells[0]} / {cells[1]}, out-of-family {cells[2]} / {cells[3]}, fastest laps " + ", ".join(laps)
     return (f"The final checkpoints (5·10^7 env-steps), mean over seeds: `{row}` ({len(r)} seed"
@@ -507,20 +504,20 @@ def main() -> int:
         "ablation_widened", "widened", "generalist_state_widened.yaml", "5·10^7 env-steps",
         "Hairpins and starts all round a gate",
         "`generalist_state_widened.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) for "
-        "5·10^7 env-steps with a quarter of the tracks from `elements_wide` (racing elements with hairpins and more tight corners, docs/tracks.md) and "
-        "random start poses up to 15 m from a gate and up to 150° off its axis, so that some start behind it; its "
+        "5·10^7 env-steps with a quarter of the tracks from `elements_wide` (racing elements with hairpins and more "
+        "tight corners, docs/tracks.md) and random start poses up to 15 m from a gate and up to 150° off its axis, so that some start behind it; its "
         "validation set is flown with 8 runs per track.", WIDENED_TEXT)
     lines += later_stage(
         "ablation_loops", "loops", "generalist_state_loops.yaml", "5·10^7 env-steps", "Loops",
         "`generalist_state_loops.yaml` continues the second stage's pick (`models/generalist_state_any_start/`) for "
-        "5·10^7 env-steps with a quarter of the tracks from `elements_loops` (racing elements whose corners are mostly loops: a U-turn beyond one gate "
-        "and back through another beside it, docs/tracks.md) and stage 2's start poses; its validation set is twice "
+        "5·10^7 env-steps with a quarter of the tracks from `elements_loops` (racing elements whose corners are mostly "
+        "loops: a U-turn beyond one gate and back through another beside it, docs/tracks.md) and stage 2's start poses; its validation set is twice "
         "the default (`validation.scale: 2`, 16 + 16 tracks, 4 runs each).", LOOPS_TEXT)
     lines += later_stage(
         "ablation_uniform_mix", "uniform mix", "generalist_state_uniform_mix.yaml", "5·10^7 env-steps",
         "The uniform generator in the mix",
-        "`generalist_state_uniform_mix.yaml` is the loops stage with a fifth of the tracks drawn by the paper's uniform generator (in place of spline "
-        "tracks): gates anywhere in the arena with any heading, 74 % of their consecutive pairs turn-backs against "
+        "`generalist_state_uniform_mix.yaml` is the loops stage with a fifth of the tracks drawn by the paper's "
+        "uniform generator (in place of spline tracks): gates anywhere in the arena with any heading, 74 % of their consecutive pairs turn-backs against "
         "17 % in `elements_loops` and 45 % in Lissajous figures (docs/turn_backs.json). Same start model, budget, seed "
         "and validation set as the loops stage.", UNIFORM_MIX_TEXT)
     lines += ["", "## How the policies fly SplitS", "",

@@ -10,6 +10,7 @@ checked against a rotation matrix built by hand from roll, pitch and yaw:
 import math
 
 import numpy as np
+import pytest
 import torch
 
 from agileflight.envs.racing import EnvConfig, RacingEnv
@@ -173,7 +174,6 @@ def test_body_frame_is_the_same_however_the_scene_is_turned_and_world_frame_is_n
 
 
 def test_body_frame_is_for_the_state_observation():
-    import pytest
     with pytest.raises(ValueError, match="observation_frame"):
         EnvConfig(observation_frame="body", observation="vision")
     with pytest.raises(ValueError, match="observation_frame"):
