@@ -178,3 +178,25 @@ def test_body_frame_is_for_the_state_observation():
         EnvConfig(observation_frame="body", observation="vision")
     with pytest.raises(ValueError, match="observation_frame"):
         EnvConfig(observation_frame="yaw")
+
+
+def test_a_gate_beyond_the_distance_cap_is_observed_at_the_cap_with_its_shape():
+    # gate 0's centre is (4, -1, -0.5) from the drone (4.15 m), gate 1's is 10 m beyond gate 0's
+    env = tilted_env((0.0, 0.0, 0.0))[0]
+    free = env._observe()[0].double().numpy()
+    env.cfg.gate_distance_cap = 5.0  # gate 0 inside, gate 1 beyond: only the second block changes
+    o = env._observe()[0].double().numpy()
+    assert np.allclose(o[:28], free[:28], atol=1e-6)
+    assert np.allclose(o[28:31], [5.0, -1.5, 0.0], atol=1e-5)  # top-left to top-left, centres 5 m apart
+    assert np.allclose(o[34:37], [5.0, 1.5, 0.0], atol=1e-5)  # bottom-right: (0, -.75, 2.25) to (10, .75, 2.25)
+    env.cfg.gate_distance_cap = 3.0  # now gate 0 too: its centre at 3 m in the same direction
+    o = env._observe()[0].double().numpy()
+    centre = np.array([4.0, -1.0, -0.5]) * 3.0 / math.sqrt(17.25)
+    assert np.allclose(o[16:19], centre + [0.0, 0.75, 0.75], atol=1e-5)  # top-left: left is +y, up is +z
+    assert np.allclose(o[22:25], centre + [0.0, -0.75, -0.75], atol=1e-5)  # bottom-right
+    assert np.allclose(o[28:31], [3.0, -1.5, 0.0], atol=1e-5)
+    env.cfg.observation_frame = "body"  # the body frame turns the capped vectors, nothing else
+    R = tilted_env((0.0, 0.0, 0.0))[1]
+    assert np.allclose(env._observe()[0].double().numpy()[16:19], R.T @ (centre + [0.0, 0.75, 0.75]), atol=1e-5)
+    with pytest.raises(ValueError, match="gate_distance_cap"):
+        EnvConfig(gate_distance_cap=-1.0)

@@ -19,6 +19,10 @@ def _eval(args) -> int:
     groups = [(spec, resolve_tracks([spec])) for spec in args.tracks]  # each --tracks entry is a set
     tracks = [t for _, ts in groups for t in ts]
     policy = load_policy(args.checkpoint, args.device)
+    if args.gate_distance_cap is not None:
+        if args.gate_distance_cap < 0:
+            raise SystemExit(f"--gate-distance-cap: must be >= 0 (0: off), got {args.gate_distance_cap}")
+        policy.env_cfg.gate_distance_cap = args.gate_distance_cap
     # All runs of all tracks fly as one batch, so the flight's progress is over control steps.
     with progress(args.quiet) as bar:
         task = bar.add_task(f"flying {len(tracks)} tracks x {args.runs} runs, control steps", total=args.steps)
@@ -83,6 +87,9 @@ def register(sub) -> None:
     p.add_argument("--json", metavar="OUT", help="write the result as JSON (- for stdout)")
     p.add_argument("--plot", metavar="DIR", help="write a top-view picture per track with its trajectories")
     p.add_argument("--device", default="cpu", help="torch device of the policy and simulator (default cpu)")
+    p.add_argument("--gate-distance-cap", type=float, metavar="M",
+                   help="observe gates farther than M metres as if at M (env.gate_distance_cap; default: the "
+                   "checkpoint's own setting, 0 = off): for layouts larger than the arena the policy trained in")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress bars (they are drawn on stderr, and only when it is a terminal)")
     p.set_defaults(func=_eval)

@@ -10,6 +10,10 @@ frame "body": the same values seen from the drone, [world up (3), the next gate'
  same whichever way it is turned (gravity, the one direction that matters, is observed).
 Corners are always ordered top-left, top-right, bottom-right, bottom-left as seen when
 flying through the gate.
+distance_cap (m, 0: off): a gate farther than this (the next from the drone, the one after from
+ the next) is observed as if it lay at that distance in the same direction, its shape kept. A
+ layout larger than any training arena then looks like the largest one trained on instead of
+ feeding the network values many normalizer stds beyond what it saw.
 """
 from __future__ import annotations
 
@@ -48,12 +52,16 @@ def state_observation(
     next_gate: torch.Tensor,
     gate_count: torch.Tensor,
     frame: str = "world",
+    distance_cap: float = 0.0,
 ) -> torch.Tensor:
     n = pos.shape[0]
     rows = torch.arange(n, device=pos.device)
     after = (next_gate + 1) % gate_count
     c1 = corners[rows, next_gate]  # [N, 4, 3]
     c2 = corners[rows, after]
+    if distance_cap > 0:
+        c1 = pos[:, None, :] + _capped(c1 - pos[:, None, :], distance_cap)
+        c2 = c1 + _capped(c2 - corners[rows, next_gate], distance_cap)
     if frame == "body":
         return _body_observation(quat, vel, omega, prev_action, pos, c1, c2)
     w, x, y, z = quat.unbind(-1)
@@ -64,6 +72,14 @@ def state_observation(
     return torch.cat(
         [rot, vel, omega, prev_action, (c1 - pos[:, None, :]).reshape(n, 12), (c2 - c1).reshape(n, 12)], -1
     )
+
+
+def _capped(rel: torch.Tensor, cap: float) -> torch.Tensor:
+    """Corner vectors [N, 4, 3] with their mean (the gate's centre) shortened to at most `cap`."""
+    centre = rel.mean(1, keepdim=True)
+    d = centre.norm(dim=-1, keepdim=True)
+    shrink = 1.0 - cap / d.clamp(min=cap)  # 0 within the cap
+    return rel - shrink * centre
 
 
 def _body_observation(quat, vel, omega, prev_action, pos, c1, c2) -> torch.Tensor:

@@ -63,6 +63,9 @@ class EnvConfig:
     # world (the paper's) | body: the state observation's vectors seen from the drone, so that a
     # layout looks the same however it is turned about the vertical (envs/observation.py)
     observation_frame: str = "world"
+    # a gate farther than this [m] is observed at this distance in its direction, its shape kept
+    # (0: off, the paper's); layouts larger than the training arena stay inside what was seen
+    gate_distance_cap: float = 0.0
     # the onboard image (camera, gates drawn, grey levels); its camera's tilt is also the
     # optical axis of the VB reward's view factor, whichever the observation
     image: GateImageConfig = field(default_factory=GateImageConfig)
@@ -75,6 +78,7 @@ class EnvConfig:
         # the vision actor reads the state's first values as [R~, v, w]; in the body frame they differ
         require(self.observation_frame == "world" or self.observation == "state", "observation_frame",
                 "body is for the state observation (the vision actor reads the world-frame [R~, v, w])")
+        require(self.gate_distance_cap >= 0.0, "gate_distance_cap", f"must be >= 0 (0: off), got {self.gate_distance_cap}")
         require(self.max_steps > 0, "max_steps", f"must be positive, got {self.max_steps}")
         require(all(j >= 0 for j in self.start_jitter), "start_jitter", "must be >= 0")
         require(0.0 <= self.random_start_gate <= 1.0, "random_start_gate", "must be in [0, 1]")
@@ -247,7 +251,7 @@ class RacingEnv:
     def _observe(self) -> torch.Tensor:
         s = self.sim.state
         return state_observation(s.quat, s.vel, s.omega, self.action, s.pos, self.corners, self.next_gate,
-                                 self.gates.count, self.cfg.observation_frame)
+                                 self.gates.count, self.cfg.observation_frame, self.cfg.gate_distance_cap)
 
     def _render(self) -> None:
         """The onboard image of every slot as it is now (observation: vision only)."""

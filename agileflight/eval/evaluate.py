@@ -138,6 +138,8 @@ def evaluate(
         summaries.append(track_summary(track.name, rr))
     out = {**overall(summaries), "runs": runs, "steps": steps, "seed": seed, "checkpoint": policy.source,
            "env_steps": policy.env_steps, "tracks": summaries}
+    if policy.env_cfg.gate_distance_cap > 0:  # the observation was changed for this evaluation or by training
+        out["gate_distance_cap"] = policy.env_cfg.gate_distance_cap
     if record:
         out["_trajectories"] = traj
         out["_crashed"] = crashed.numpy()

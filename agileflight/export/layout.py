@@ -83,6 +83,8 @@ def layout(env_cfg: EnvConfig, norm: RunningNorm, source: str, env_steps: int, f
         "control_period_s": env_cfg.sim.control_dt,
         "quad": env_cfg.sim.quad,
         "conventions": "SI units, world frame z up, quaternions [w, x, y, z]; R_WB maps body to world",
+        # the corner vectors of a gate farther than this are shortened to it (its shape kept): feed them so
+        "gate_distance_cap_m": env_cfg.gate_distance_cap,
         "observation": [{"index": i, **e} for i, e in enumerate(entries)],
         "action": [{"index": i, **e} for i, e in enumerate(action_entries(env_cfg))],
     }
