@@ -130,22 +130,38 @@ def start_pose_ablation() -> list[str]:
     return lines
 
 
+
 STAGE2 = ("stage 2: `generalist_state_any_start.yaml`, validation pick (`models/generalist_state_any_start/`)",
           ROOT / "models" / "generalist_state_any_start", "eval_testset")
 
 
+def _both_sets(folder: Path, stem: str) -> tuple[dict, dict] | None:
+    """The in-family and out-of-family results of one checkpoint: folder/stem.json and
+    folder/stem_oof.json, or one JSON of both sets (`agileflight eval --tracks A B`, with its
+    "sets"); None while they are missing."""
+    one = folder / f"{stem}.json"
+    if not one.is_file():
+        return None
+    a = json.loads(one.read_text())
+    if "sets" in a:
+        n = a["sets"][0]["num_tracks"]
+        return ({**a, **a["sets"][0], "tracks": a["tracks"][:n]}, {**a, **a["sets"][1], "tracks": a["tracks"][n:]})
+    two = folder / f"{stem}_oof.json"
+    return (a, json.loads(two.read_text())) if two.is_file() else None
+
+
 def stage_table(rows) -> list[str]:
     """Checkpoints of later training stages against each other on both test sets, by kind, and
-    the core tracks' fastest laps. rows: (label, folder, stem) with folder/stem.json (in-family)
-    and folder/stem_oof.json (out-of-family); rows without both files are left out."""
+    the core tracks' fastest laps. rows: (label, folder, stem), read by _both_sets; rows
+    without results are left out."""
     lines = ["| checkpoint | stage env-steps | in-family S_pw | in-family success | out-of-family S_pw | "
              "out-of-family success | " + " | ".join(KINDS) + " | " + " | ".join(CORE) + " |",
              "|---" * (6 + len(KINDS) + len(CORE)) + "|"]
     for label, folder, stem in rows:
-        paths = [folder / f"{stem}.json", folder / f"{stem}_oof.json"]
-        if not all(x.is_file() for x in paths):
+        pair = _both_sets(folder, stem)
+        if pair is None:
             continue
-        a, b = (json.loads(x.read_text()) for x in paths)
+        a, b = pair
         by_kind = kind_success(b["tracks"])
         cells = [f"{by_kind[k]:.0%}" if k in by_kind else "-" for k in KINDS]
         core = {t["name"]: t for t in a["tracks"] if t["name"] in CORE}
@@ -156,17 +172,19 @@ def stage_table(rows) -> list[str]:
     return lines if len(lines) > 3 else []
 
 
-def later_stage(folder: str, label: str, config: str, final: str, title: str, intro: str, text: str) -> list[str]:
+def later_stage(folder: str, label: str, config: str, final: str, title: str, intro: str, text: str,
+                compare=(STAGE2,)) -> list[str]:
     """The section of a later stage: its validation pick and final checkpoint
-    (docs/<folder>/eval_best_val_testset*.json, eval_final_testset*.json) against the second stage's
-    pick, between the stage's description and what it showed; empty while the JSONs are missing."""
+    (docs/<folder>/eval_best_val_testset*.json, eval_final_testset*.json) after the rows of
+    `compare` (the second stage's pick unless told), between the stage's description and what
+    it showed; empty while the stage's JSONs are missing."""
     d = ROOT / "docs" / folder
-    table = stage_table([STAGE2, (f"{label}: `{config}`, validation pick", d, "eval_best_val_testset"),
-                         (f"{label}: `{config}`, final ({final})", d, "eval_final_testset")])
-    if not table:
+    own = [(f"{label}: `{config}`, validation pick", d, "eval_best_val_testset"),
+           (f"{label}: `{config}`, final ({final})", d, "eval_final_testset")]
+    if not stage_table(own):
         return []
     return ["", f"## {title}", "", f"{intro} 25 runs per track, seed 0; fastest laps on the in-family set's core "
-            "tracks [s].", "", *table, "", text]
+            "tracks [s].", "", *stage_table([*compare, *own]), "", text]
 
 
 MIN_STD_TEXT = ("The floor made the validation score rise (0.203 at best in stage 2, its pick; 0.220 in stage 3, at "

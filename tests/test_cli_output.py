@@ -80,3 +80,14 @@ def test_progress_is_off_when_quiet_or_not_a_terminal():
 
     assert progress(quiet=True).disable
     assert progress().disable == (not sys.stderr.isatty())
+
+
+def test_eval_gate_distance_cap_is_checked_and_recorded(capsys):
+    line = _one_error_line(_cli("eval", "--checkpoint", "models/st_splits/model.pt", "--tracks", "splits",
+                                "--gate-distance-cap", "-1"))
+    assert "--gate-distance-cap" in line
+    from agileflight.cli import main
+
+    assert main(["eval", "--checkpoint", str(ROOT / "models" / "st_splits" / "model.pt"), "--tracks", "splits",
+                 "--runs", "2", "--steps", "20", "--gate-distance-cap", "10", "--json", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["gate_distance_cap"] == 10.0

@@ -21,7 +21,9 @@ def _eval(args) -> int:
     policy = load_policy(args.checkpoint, args.device)
     if args.gate_distance_cap is not None:
         if args.gate_distance_cap < 0:
-            raise SystemExit(f"--gate-distance-cap: must be >= 0 (0: off), got {args.gate_distance_cap}")
+            from agileflight.config import ConfigError
+
+            raise ConfigError(f"--gate-distance-cap: must be >= 0 (0: off), got {args.gate_distance_cap}")
         policy.env_cfg.gate_distance_cap = args.gate_distance_cap
     # All runs of all tracks fly as one batch, so the flight's progress is over control steps.
     with progress(args.quiet) as bar:
