@@ -224,6 +224,89 @@ UNIFORM_MIX_TEXT = ("Far more turn-back pairs in training did not teach the turn
                     "last one. Neither checkpoint replaces a committed model.")
 
 
+def distance_cap() -> list[str]:
+    """Committed models flown with and without env.gate_distance_cap (docs/gate_distance_cap/)."""
+    d = ROOT / "docs" / "gate_distance_cap"
+    rows = []
+    for model in ("generalist_state", "generalist_state_any_start"):
+        rows += [(f"`models/{model}/`", ROOT / "models" / model, "eval_testset"),
+                 (f"`models/{model}/`, `--gate-distance-cap 10`", d, model)]
+    table = stage_table(rows)
+    return ["", "## Far gates observed at a capped distance", "", CAP_INTRO, "", *table, "", CAP_TEXT] if table else []
+
+
+CAP_INTRO = ("`env.gate_distance_cap` observes a gate farther than the cap at the cap, in its direction, its shape "
+             "kept (docs/design.md). The two committed generalists, trained without it, flown with it "
+             "(`agileflight eval --checkpoint models/<model>/model.pt --tracks configs/testset configs/testset_oof "
+             "--runs 25 --seed 0 --gate-distance-cap 10 --json docs/gate_distance_cap/<model>.json`). The cap was set "
+             "from the training distribution before any test run: over 300 tracks of the loops stage's mix, 99 % of "
+             "the distances from a gate (or the start) to the next are below 10.5 m, the largest 13.2 m; the "
+             "published layouts reach 14.2 m (CPC, SplitS), AlphaPilot 38.5 m. No other value was flown on the test "
+             "sets (a first look at AlphaPilot alone, 8 runs at 8, 10 and 12 m, flew no run at any of them). 25 runs "
+             "per track, seed 0; fastest laps on the in-family set's core tracks [s].")
+
+
+CAP_TEXT = ("In-family nothing moves (82.6 % and 77.8 % against 82.6 % and 77.5 %). Out of family the cap helps "
+            "where the policy met a gate pair farther apart than it trained on: the paper-configuration generalist "
+            "flies CPC in every run (none without), the interim one both SplitS variants in 12 % and 32 % of the runs "
+            "(none without). The first also loses runs: polygon-04 72 % to 36 %, where a side of more than 10 m now "
+            "looks shorter than it is, and the envsim SplitS 16 % to 4 %. Net +1.7 and +2.3 points out of family. A policy trained with the cap "
+            "would learn the capped values as they are; none has been yet.")
+
+
+BROAD_INTRO = ("Every stage above continues a policy first trained on a narrower mix. These runs train from scratch "
+               "on the loops stage's mix (the paper's spline generator 0.3, wider splines 0.2, racing elements 0.15, "
+               "wider elements 0.1, loops 0.25) with its start poses (a quarter of the episodes from a random pose in "
+               "front of a random gate, a quarter 2 m behind one) and its validation set (`validation.scale: 2`), in the "
+               "body frame (`generalist_state_body_broad.yaml`, a 5·10^8 run shown at its 5·10^7 snapshot: with the "
+               "adaptive learning rate that is what a 5·10^7 run ends with; seed 1 is a 5·10^7 run of the same config, "
+               "`agileflight experiment run generalist_state_body_broad total_env_steps=5e7 threads=1 --seeds 1`) and in "
+               "the world frame (`generalist_state_broad.yaml`, the one change). The body-frame row trained on the "
+               "paper's tracks and continued on the same mix (`generalist_state_body_loops.yaml`) is shown as it stood "
+               "when it was stopped, at 2.82·10^7 env-steps of that stage. 25 runs per track, seed 0; fastest laps on "
+               "the in-family set's core tracks [s].")
+
+
+BROAD_TEXT = ("Trained from scratch on the broad mix, both frames fly more of the out-of-family set than any stage "
+              "continued from a narrower policy (validation picks: 53.6 % in the body frame, 59.8 % in the world frame, "
+              "against 49.0-52.8 % for stage 2 and the stages after it), and the Lissajous figures, which no stage flew "
+              "in more than a quarter of the runs, reach 39 % at both picks. The body frame is what makes it fast: "
+              "in-family S_pw 0.2577 at 89.8 % success against 0.1680 at 77.0 % in the world frame, out-of-family "
+              "S_pw 0.1426 against 0.1304, and laps on Figure8, BigS and Kidney 0.24-0.36 s faster than stage 2's. Its "
+              "pick clears the in-family bar of the committed generalist (0.2577 / 89.8 % against 0.2240 / 82.6 %) "
+              "with 2.6 times its out-of-family S_pw (0.1426 against 0.0551). A policy that learned the paper's tracks first did not learn "
+              "the mix: continued on it, the body-frame row's training episodes stayed at 2 % success for 2.8·10^7 "
+              "env-steps (35-44 % for the same config from scratch by then) and its validation out-of-family success "
+              "at 6-16 %. One seed per frame so far; the out-of-family gap between the frames (53.6 % against 59.8 %) "
+              "is within what two checkpoints of one run differ by (the world-frame run's final: 50.4 %).")
+
+
+def broad_mix() -> list[str]:
+    """The broad training mix from scratch, in the body and the world frame, against the
+    body-frame row (the paper's tracks) and that row continued on the broad mix."""
+    abl, docs = ROOT / "docs" / "ablations", ROOT / "docs"
+    rows = [STAGE2,
+            ("body frame, the paper's tracks: `generalist_state_body_frame.yaml` seed 0, final", abl,
+             "generalist_state_body_frame_s0_final"),
+            ("the same continued on the broad mix: `generalist_state_body_loops.yaml`, stopped", docs / "ablation_body_loops",
+             "eval_stopped"),
+            ("world frame, broad mix: `generalist_state_broad.yaml`, validation pick", docs / "ablation_broad",
+             "eval_best_val_testset"),
+            ("world frame, broad mix: `generalist_state_broad.yaml`, final", docs / "ablation_broad", "eval_final_testset"),
+            ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 0, validation pick within 5·10^7",
+             docs / "ablation_body_broad", "eval_best_val_0050M"),
+            ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 0, at 5·10^7", docs / "ablation_body_broad",
+             "eval_step_0050M"),
+            ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 1, validation pick", abl,
+             "generalist_state_body_broad_s1"),
+            ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 1, final (5·10^7)", abl,
+             "generalist_state_body_broad_s1_final")]
+    table = stage_table(rows)
+    if not table:
+        return []
+    return ["", "## The broad mix in the body frame", "", BROAD_INTRO, "", *table, "", BROAD_TEXT]
+
+
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     """Per core track: the generalist zero-shot, fine-tuned and the specialist (each on that
     track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
@@ -538,6 +621,8 @@ def main() -> int:
         "uniform generator (in place of spline tracks): gates anywhere in the arena with any heading, 74 % of their consecutive pairs turn-backs against "
         "17 % in `elements_loops` and 45 % in Lissajous figures (docs/turn_backs.json). Same start model, budget, seed "
         "and validation set as the loops stage.", UNIFORM_MIX_TEXT)
+    lines += broad_mix()
+    lines += distance_cap()
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "
