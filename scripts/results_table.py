@@ -588,6 +588,10 @@ def main() -> int:
               "single-track policy trained on each (`models/st_<track>/`, evaluated on its own track); both 25 runs, "
               "seed 0. The paper's figures come from its own simulator, drone and layouts: only the gap compares.",
               "", *lap_gap(results)]
+    if "generalist_state_body_broad" in results:
+        lines += ["", "The interim body-frame generalist (`models/generalist_state_body_broad/`, the broad mix from "
+                  "scratch) against the same specialists; a track it does not fly has no gap and is left out of the "
+                  "mean.", "", *lap_gap(results, "generalist_state_body_broad")]
     lines += ["", "## Where training episodes start", "",
               "Both runs continue the 10^8-env-step snapshot of `configs/experiments/generalist_state.yaml` for "
               "5·10^7 env-steps with the same config and seed; they differ only in where training episodes start: a "

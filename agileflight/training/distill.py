@@ -11,7 +11,6 @@ iterations after the resume.
 """
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
@@ -25,7 +24,7 @@ from agileflight.metrics_log import MetricsLog
 from agileflight.training.config import DistillConfig
 from agileflight.training.dagger import Replay, Samples, fly_mixture, imitation_loss, regress
 from agileflight.training.rollout import EpisodeStats
-from agileflight.training.rundir import run_checkpoint, start_run
+from agileflight.training.rundir import restore_run, run_checkpoint, start_run
 from agileflight.training.tasks import make_taskset
 from agileflight.training.validate import ValidationSchedule
 
@@ -71,14 +70,7 @@ class Distiller:
         if ckpt.get("kind") != "agileflight-distill" or "env" not in ckpt:
             raise ValueError(f"--resume: {self.store.path('latest')} is not a resumable distillation checkpoint")
         self.student.load_state_dict(ckpt["ppo"])
-        self.env_steps, self.iteration = int(ckpt["env_steps"]), int(ckpt["iteration"])
-        self.wall_before = float(ckpt.get("wall_s", 0.0))
-        self.validation.best = float(ckpt.get("best_val", -math.inf))
-        self.tasks.load_state_dict(ckpt["tasks"])
-        tracks = self.tasks.current_tracks()
-        self.env.set_tracks(list(tracks), list(tracks.values()))
-        self.env.load_state_dict(ckpt["env"])
-        torch.set_rng_state(ckpt["torch_rng"])
+        self.env_steps, self.iteration, self.wall_before, self.validation.best = restore_run(ckpt, self.tasks, self.env)
         self.gen.set_state(ckpt["mix_rng"])
         self._env_restored = True
 

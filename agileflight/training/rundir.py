@@ -1,6 +1,7 @@
 """The start of every run in one process (torch threads and seed, runs/<run>/ and its checkpoints) and what its checkpoints hold."""
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -38,3 +39,19 @@ def run_checkpoint(kind: str, ppo, cfg, env_steps: int, iteration: int, wall_s: 
     state in `extra` (task set, RNGs, env slots, ...); `kind` names the writer."""
     return {"ppo": ppo.state_dict(), "config": to_dict(cfg), "env_steps": int(env_steps),
             "iteration": int(iteration), "wall_s": float(wall_s), "kind": kind, **extra}
+
+
+def restore_run(ckpt: dict, tasks, env) -> tuple[int, int, float, float]:
+    """Put a resumed run's task set, env slots and torch RNG back as the checkpoint left them;
+    returns its (env_steps, iteration, wall_s, best validation score). An older checkpoint
+    without env slots restarts every episode (its env RNG is restored instead)."""
+    tasks.load_state_dict(ckpt["tasks"])
+    tracks = tasks.current_tracks()
+    env.set_tracks(list(tracks), list(tracks.values()))
+    if "env" in ckpt:
+        env.load_state_dict(ckpt["env"])
+    else:
+        env.gen.set_state(ckpt["env_rng"])
+    torch.set_rng_state(ckpt["torch_rng"])
+    return (int(ckpt["env_steps"]), int(ckpt["iteration"]), float(ckpt.get("wall_s", 0.0)),
+            float(ckpt.get("best_val", -math.inf)))

@@ -16,7 +16,7 @@ from agileflight.metrics_log import MetricsLog
 from agileflight.rl.checkpoint import load_checkpoint
 from agileflight.training.config import TrainConfig
 from agileflight.training.rollout import EpisodeStats, collect, training_score
-from agileflight.training.rundir import run_checkpoint, start_run
+from agileflight.training.rundir import restore_run, run_checkpoint, start_run
 from agileflight.training.tasks import make_taskset
 from agileflight.training.validate import ValidationSchedule
 
@@ -63,22 +63,12 @@ class Trainer:
 
     def _restore(self, ckpt: dict) -> None:
         self.ppo.load_state_dict(ckpt["ppo"])
-        self.env_steps = int(ckpt["env_steps"])
-        self.iteration = int(ckpt["iteration"])
-        self.wall_before = float(ckpt.get("wall_s", 0.0))
-        self.validation.best = float(ckpt.get("best_val", -math.inf))
+        self.env_steps, self.iteration, self.wall_before, self.validation.best = restore_run(ckpt, self.tasks, self.env)
         best = self.store.index.get("best_metric")
         self.best_metric = -math.inf if best is None else float(best)  # 0.0 is a score
-        self.tasks.load_state_dict(ckpt["tasks"])
-        torch.set_rng_state(ckpt["torch_rng"])
-        tracks = self.tasks.current_tracks()
-        self.env.set_tracks(list(tracks), list(tracks.values()))
         if "env" in ckpt:  # every episode continues where it stood (older checkpoints: restarted)
-            self.env.load_state_dict(ckpt["env"])
             self.memory = ckpt.get("memory")
             self._env_restored = True
-        else:
-            self.env.gen.set_state(ckpt["env_rng"])
 
     # ------------------------------------------------------------------ loop
     def train(self) -> dict:
