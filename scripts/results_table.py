@@ -268,17 +268,18 @@ BROAD_INTRO = ("Every stage above continues a policy first trained on a narrower
 
 
 BROAD_TEXT = ("Trained from scratch on the broad mix, both frames fly more of the out-of-family set than any stage "
-              "continued from a narrower policy (validation picks: 53.6 % in the body frame, 59.8 % in the world frame, "
-              "against 49.0-52.8 % for stage 2 and the stages after it), and the Lissajous figures, which no stage flew "
-              "in more than a quarter of the runs, reach 39 % at both picks. The body frame is what makes it fast: "
-              "in-family S_pw 0.2577 at 89.8 % success against 0.1680 at 77.0 % in the world frame, out-of-family "
-              "S_pw 0.1426 against 0.1304, and laps on Figure8, BigS and Kidney 0.24-0.36 s faster than stage 2's. Its "
-              "pick clears the in-family bar of the committed generalist (0.2577 / 89.8 % against 0.2240 / 82.6 %) "
-              "with 2.6 times its out-of-family S_pw (0.1426 against 0.0551). A policy that learned the paper's tracks first did not learn "
-              "the mix: continued on it, the body-frame row's training episodes stayed at 2 % success for 2.8·10^7 "
-              "env-steps (35-44 % for the same config from scratch by then) and its validation out-of-family success "
-              "at 6-16 %. One seed per frame so far; the out-of-family gap between the frames (53.6 % against 59.8 %) "
-              "is within what two checkpoints of one run differ by (the world-frame run's final: 50.4 %).")
+              "continued from a narrower policy (validation picks: 53.6 % and 56.2 % in the body frame, seeds 0 and 1, "
+              "59.8 % in the world frame, against 49.0-52.8 % for stage 2 and the stages after it), and the Lissajous "
+              "figures, which no stage flew in more than a quarter of the runs, reach 39-50 %. The body frame is what "
+              "makes it fast: in-family S_pw 0.2577 and 0.2511 at 89.8 % and 87.5 % success against 0.1680 at 77.0 % "
+              "in the world frame, out-of-family S_pw 0.1426 and 0.1485 against 0.1304, and laps on Figure8, BigS and "
+              "Kidney 0.18-0.48 s faster than stage 2's. Both seeds' picks clear the in-family bar of the committed "
+              "generalist (0.2240 / 82.6 %) with 2.6-2.7 times its out-of-family S_pw (0.0551). A policy that learned "
+              "the paper's tracks first did not learn the mix: continued on it, the body-frame row's training episodes "
+              "stayed at 2 % success for 2.8·10^7 env-steps (35-44 % for the same config from scratch by then) and its "
+              "validation out-of-family success at 6-16 %. Between the frames, out-of-family success differs by less "
+              "than two checkpoints of one run do (the world-frame run: 59.8 % at its pick, 50.4 % at its end); one "
+              "world-frame seed so far.")
 
 
 def broad_mix() -> list[str]:

@@ -19,3 +19,8 @@ env:
 # Evaluated with: agileflight eval --checkpoint runs/generalist_state_body_broad/checkpoints/best_val_0050M.pt
 #   --tracks configs/testset configs/testset_oof --runs 25 --seed 0 --json docs/ablation_body_broad/eval_best_val_0050M.json
 #   (best_val_0050M.pt: best_val.pt copied when step_0050M.pt appeared; step_0050M.pt -> eval_step_0050M.json)
+# Seed 1, a 5e7 run (agileflight experiment run generalist_state_body_broad total_env_steps=5e7 threads=1 --seeds 1;
+#   agileflight experiment eval generalist_state_body_broad --seeds 1): pick (4.61e7) 0.2511 / 87.5 %, 0.1485 / 56.2 %;
+#   final 0.2561 / 88.9 %, 0.1568 / 58.6 % (docs/ablations/generalist_state_body_broad_s1*.json).
+# Seed 0 stopped at 1.254e8 env-steps; its best_val.pt (8.7e7) is models/generalist_state_body_broad/, with the
+#   run's full state (resume.pt) and how to resume it in that folder's README.
