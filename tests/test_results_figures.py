@@ -182,23 +182,33 @@ def test_the_jsons_agree_with_themselves():
                 assert 1 / t["fastest_lap_s"] >= t["score"] - 1e-9  # the fastest lap bounds the mean of 1/lap
 
 
-def test_generalist_against_specialists_table(results_md):
-    rows = table_with(results_md, "track", "specialist fastest [s]", "gap: 1 − specialist/generalist")
+def test_generalist_against_specialists_tables(results_md):
+    """Table 1 for the paper-configuration generalist, then for the body-frame one: every lap and
+    gap from the JSONs, a track the generalist does not fly shown without a gap and left out of the mean."""
+    found = [t for t in tables(results_md)
+             if t and all(c in t[0] for c in ("track", "specialist fastest [s]", "gap: 1 − specialist/generalist"))]
     e = evals()
-    gen = {t["name"]: t for t in e[("generalist_state", "testset")]["tracks"]}
-    per_track = [r for r in rows if not r["track"].startswith("mean")]
-    assert {r["track"] for r in per_track} == {m.removeprefix("st_") for m, s in e if s == m.removeprefix("st_")}
-    gaps = []
-    for row in per_track:
-        (st,) = e[(f"st_{row['track']}", row["track"])]["tracks"]
-        g = gen[row["track"]]
-        assert row["generalist fastest [s]"] == f"{g['fastest_lap_s']:.3f}"
-        assert row["specialist fastest [s]"] == f"{st['fastest_lap_s']:.3f}"
-        gap = 1 - st["fastest_lap_s"] / g["fastest_lap_s"]
-        assert row["gap: 1 − specialist/generalist"] == f"{pct(gap, 1)}%"
-        gaps.append(gap)
-    (mean,) = [r for r in rows if r["track"].startswith("mean")]
-    assert mean["gap: 1 − specialist/generalist"] == f"{pct(sum(gaps) / len(gaps), 1)}%"
+    models = [m for m in ("generalist_state", "generalist_state_body_broad") if (m, "testset") in e]
+    assert len(found) == len(models) >= 1
+    for rows, model in zip(found, models):
+        gen = {t["name"]: t for t in e[(model, "testset")]["tracks"]}
+        per_track = [r for r in rows if not r["track"].startswith("mean")]
+        assert {r["track"] for r in per_track} == {m.removeprefix("st_") for m, s in e if s == m.removeprefix("st_")}
+        gaps = []
+        for row in per_track:
+            (st,) = e[(f"st_{row['track']}", row["track"])]["tracks"]
+            g = gen[row["track"]]
+            assert row["specialist fastest [s]"] == f"{st['fastest_lap_s']:.3f}"
+            if g["fastest_lap_s"] is None:
+                assert row["generalist fastest [s]"] == row["gap: 1 − specialist/generalist"] == "-", (model, row)
+                continue
+            assert row["generalist fastest [s]"] == f"{g['fastest_lap_s']:.3f}"
+            gap = 1 - st["fastest_lap_s"] / g["fastest_lap_s"]
+            assert row["gap: 1 − specialist/generalist"] == f"{pct(gap, 1)}%"
+            gaps.append(gap)
+        (mean,) = [r for r in rows if r["track"].startswith("mean")]
+        assert mean["track"] == f"mean of {len(gaps)}", model
+        assert mean["gap: 1 − specialist/generalist"] == f"{pct(sum(gaps) / len(gaps), 1)}%"
 
 
 def test_ablation_curves_extract_the_validation_records_and_draw_both_figures(tmp_path):
