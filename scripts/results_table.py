@@ -130,7 +130,6 @@ def start_pose_ablation() -> list[str]:
     return lines
 
 
-
 STAGE2 = ("stage 2: `generalist_state_any_start.yaml`, validation pick (`models/generalist_state_any_start/`)",
           ROOT / "models" / "generalist_state_any_start", "eval_testset")
 
@@ -373,21 +372,17 @@ ABLATION_CLAIMS = (
 
 def _ablation_seeds(name: str, checkpoint: str = "") -> list[dict]:
     """docs/ablations/<name>_s<seed><checkpoint>.json, one per seed: the validation-picked checkpoint
-    (checkpoint "") or the final one ("_final"); for a committed model (models/<model>), its own eval_testset.json and eval_testset_oof.json. Each:
-    {set name: that set's summary, env_steps, tracks: every track's row (core tracks are in-family)}."""
+    (checkpoint "") or the final one ("_final"); for a committed model (models/<model>), its own
+    eval_testset.json and eval_testset_oof.json. Each, read by _both_sets: {set name: that set's
+    summary, env_steps, tracks: every track's row (core tracks are in-family)}."""
     if name.startswith("models/"):
-        paths = [ROOT / name / f"eval_{s}.json" for s in ("testset", "testset_oof")]
-        if not all(p.is_file() for p in paths):
-            return []
-        a, b = (json.loads(p.read_text()) for p in paths)
-        return [{"testset": a, "testset_oof": b, "env_steps": a.get("env_steps", 0), "tracks": a["tracks"] + b["tracks"]}]
-    out = []
-    for p in sorted((ROOT / "docs" / "ablations").glob(f"{name}_s*{checkpoint}.json")):
-        if p.stem.removeprefix(f"{name}_s").removesuffix(checkpoint).isdigit():
-            r = json.loads(p.read_text())
-            out.append({Path(x["name"]).name: x for x in r["sets"]} | {"env_steps": r.get("env_steps", 0),
-                                                                    "tracks": r["tracks"]})
-    return out
+        pairs = [_both_sets(ROOT / name, "eval_testset")]
+    else:
+        d = ROOT / "docs" / "ablations"
+        pairs = [_both_sets(d, p.stem) for p in sorted(d.glob(f"{name}_s*{checkpoint}.json"))
+                 if p.stem.removeprefix(f"{name}_s").removesuffix(checkpoint).isdigit()]
+    return [{"testset": a, "testset_oof": b, "env_steps": a.get("env_steps", 0), "tracks": a["tracks"] + b["tracks"]}
+            for a, b in filter(None, pairs)]
 
 
 def _mean_spread(values: list[float], fmt: str) -> str:
