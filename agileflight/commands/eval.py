@@ -19,12 +19,15 @@ def _eval(args) -> int:
     groups = [(spec, resolve_tracks([spec])) for spec in args.tracks]  # each --tracks entry is a set
     tracks = [t for _, ts in groups for t in ts]
     policy = load_policy(args.checkpoint, args.device)
-    if args.gate_distance_cap is not None:
-        if args.gate_distance_cap < 0:
-            from agileflight.config import ConfigError
+    if args.gate_distance_cap is not None:  # EnvConfig checks the value; the error names the flag
+        import dataclasses
 
-            raise ConfigError(f"--gate-distance-cap: must be >= 0 (0: off), got {args.gate_distance_cap}")
-        policy.env_cfg.gate_distance_cap = args.gate_distance_cap
+        from agileflight.config import ConfigError
+
+        try:
+            policy.env_cfg = dataclasses.replace(policy.env_cfg, gate_distance_cap=args.gate_distance_cap)
+        except ConfigError as e:
+            raise ConfigError(f"--gate-distance-cap: {e}") from None
     # All runs of all tracks fly as one batch, so the flight's progress is over control steps.
     with progress(args.quiet) as bar:
         task = bar.add_task(f"flying {len(tracks)} tracks x {args.runs} runs, control steps", total=args.steps)

@@ -59,9 +59,10 @@ def state_observation(
     after = (next_gate + 1) % gate_count
     c1 = corners[rows, next_gate]  # [N, 4, 3]
     c2 = corners[rows, after]
-    if distance_cap > 0:
+    if distance_cap > 0:  # the gate after is capped from the next gate where it is, not where it is observed
+        after_next = _capped(c2 - c1, distance_cap)
         c1 = pos[:, None, :] + _capped(c1 - pos[:, None, :], distance_cap)
-        c2 = c1 + _capped(c2 - corners[rows, next_gate], distance_cap)
+        c2 = c1 + after_next
     if frame == "body":
         return _body_observation(quat, vel, omega, prev_action, pos, c1, c2)
     w, x, y, z = quat.unbind(-1)
