@@ -499,6 +499,51 @@ def eap_laps(eap: str = "eap", main: str = "generalist_state_paper") -> str:
     return text + ". The paper: 37.73 % slower than the generalist on the three core tracks it completes."
 
 
+def validation_agreement() -> list[str]:
+    """Does validation pick the better checkpoint? Every run whose validation pick and final
+    checkpoint were both flown on the two test sets (docs/ablations/<row>_s<seed>.json and
+    _final.json; docs/ablation_*/eval_best_val_testset*.json and eval_final_testset*.json):
+    the two checkpoints' S_pw on each set, and on which the pick is the better one, the mean of
+    both sets included (val_score, which picks, is the mean of the validation set's two parts)."""
+    abl, runs = ROOT / "docs" / "ablations", []
+    for pick in sorted(abl.glob("*_s[0-9]*.json")):
+        if not pick.stem.endswith("_final") and (abl / f"{pick.stem}_final.json").is_file():
+            runs.append((f"`{pick.stem}`", abl, pick.stem, f"{pick.stem}_final"))
+    for d in sorted((ROOT / "docs").glob("ablation_*")):
+        if (d / "eval_best_val_testset.json").is_file() and (d / "eval_final_testset.json").is_file():
+            runs.append((f"`docs/{d.name}/`", d, "eval_best_val_testset", "eval_final_testset"))
+    lines = ["| run | pick at [M env-steps] | pick: in-family / out-of-family S_pw | final | pick better: in-family, "
+             "out-of-family, mean |", "|---|---|---|---|---|"]
+    better, gains = {"in": 0, "oof": 0, "mean": 0}, []
+    for label, folder, pick_stem, final_stem in runs:
+        (pa, pb), (fa, fb) = _both_sets(folder, pick_stem), _both_sets(folder, final_stem)
+        wins = {"in": pa["s_pw"] > fa["s_pw"], "oof": pb["s_pw"] > fb["s_pw"],
+                "mean": pa["s_pw"] + pb["s_pw"] > fa["s_pw"] + fb["s_pw"]}
+        for k, won in wins.items():
+            better[k] += won
+        gains.append((pa["s_pw"] + pb["s_pw"] - fa["s_pw"] - fb["s_pw"]) / 2)
+        lines.append(f"| {label} | {pa['env_steps'] / 1e6:.1f} of {fa['env_steps'] / 1e6:.1f} | {pa['s_pw']:.4f} / "
+                     f"{pb['s_pw']:.4f} | {fa['s_pw']:.4f} / {fb['s_pw']:.4f} | "
+                     + ", ".join("yes" if wins[k] else "no" for k in ("in", "oof", "mean")) + " |")
+    if not runs:
+        return []
+    n = len(runs)
+    return ["", "## Does validation pick the better checkpoint?", "", AGREEMENT_INTRO, "", *lines, "",
+            f"Over {n} runs the validation pick is the better of the two on the in-family set in {better['in']}, on the "
+            f"out-of-family set in {better['oof']}, on the mean of both in {better['mean']}. The pick's mean S_pw minus the "
+            f"final's: median {sorted(gains)[n // 2]:+.5f}, from {min(gains):+.4f} to {max(gains):+.4f}. " + AGREEMENT_TEXT]
+
+
+AGREEMENT_INTRO = ("Every run whose validation pick (`best_val.pt`) and final checkpoint were both flown on the two test "
+                   "sets (25 runs per track, seed 0). Validation (`validation.every: 50`, 4 runs per track on 8 + 8 "
+                   "tracks, 16 + 16 with `validation.scale: 2`) picks by the mean of its in-family and out-of-family "
+                   "S_pw, so the mean of the two test sets is what it should rank like.")
+
+
+AGREEMENT_TEXT = ("Validation at 4 runs on 16-32 tracks, then, does not rank a run's late checkpoints as the test sets "
+                  "do; a larger validation set, or one flown with more runs, is what would have to show that it does.")
+
+
 def ablation_figures() -> list[str]:
     """The figures of scripts/ablation_curves.py, where they have been drawn."""
     figs = ((ROOT / "docs" / "ablations" / "switching_curves.png",
@@ -648,7 +693,7 @@ def main() -> int:
               "the run that never switches still trains on 1024 different tracks, ten times the paper's 96: the "
               "switching rules have less to add here. Spearman's window is 100 iterations, not the paper's 600: a "
               "5·10^7 run has about 490. A ± is half the range over seeds.", "", *ablations(), *ablation_figures(),
-              *forgetting()]
+              *forgetting(), *validation_agreement()]
     lines += ["", "## Core tracks", "", "Core tracks (fastest lap over successful runs; mean ± std of each run's fastest lap):", "",
               "| model | track set | track | success | fastest lap [s] | mean lap [s] | ± std |", "|---|---|---|---|---|---|---|"]
     for model, tset, t in per_track:

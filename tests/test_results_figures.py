@@ -242,3 +242,33 @@ def test_ablation_curves_extract_the_validation_records_and_draw_both_figures(tm
                        (mod.plot_forgetting, "f.png")):
         out = plot(tmp_path / name, curves)
         assert out.stat().st_size > 10_000 and out.read_bytes()[:4] == b"\x89PNG"
+
+
+def _s_pw_of_both(path: Path) -> tuple[float, float]:
+    """A checkpoint's in-family and out-of-family S_pw from its JSON(s), read here, not by the generator."""
+    r = json.loads(path.read_text())
+    if "sets" in r:
+        return r["sets"][0]["s_pw"], r["sets"][1]["s_pw"]
+    return r["s_pw"], json.loads(path.with_name(f"{path.stem}_oof.json").read_text())["s_pw"]
+
+
+def test_validation_agreement_table(results_md):
+    """Every run with a validation pick and a final checkpoint on both test sets is a row, and its
+    'pick better' verdicts follow from the two JSONs; the count in the text below is theirs."""
+    rows = table_with(results_md, "run", "pick at [M env-steps]", "pick better: in-family, out-of-family, mean")
+    abl = ROOT / "docs" / "ablations"
+    expected = {f"`{p.stem}`": (p, abl / f"{p.stem}_final.json") for p in abl.glob("*_s[0-9]*.json")
+                if not p.stem.endswith("_final") and (abl / f"{p.stem}_final.json").is_file()}
+    for d in (ROOT / "docs").glob("ablation_*"):
+        if (d / "eval_best_val_testset.json").is_file() and (d / "eval_final_testset.json").is_file():
+            expected[f"`docs/{d.name}/`"] = (d / "eval_best_val_testset.json", d / "eval_final_testset.json")
+    assert {r["run"] for r in rows} == set(expected)
+    wins = [0, 0, 0]
+    for row in rows:
+        (pi, po), (fi, fo) = (_s_pw_of_both(p) for p in expected[row["run"]])
+        verdict = [pi > fi, po > fo, pi + po > fi + fo]
+        assert row["pick better: in-family, out-of-family, mean"] == ", ".join("yes" if v else "no" for v in verdict)
+        assert row["pick: in-family / out-of-family S_pw"] == f"{pi:.4f} / {po:.4f}"
+        wins = [w + v for w, v in zip(wins, verdict)]
+    assert (f"Over {len(rows)} runs the validation pick is the better of the two on the in-family set in {wins[0]}, "
+            f"on the out-of-family set in {wins[1]}, on the mean of both in {wins[2]}.") in results_md
