@@ -8,6 +8,8 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from agileflight.config import ConfigError
+
 from agileflight.tracks.families import (FAMILIES, FLYABLE, FamilyConfig, generate_family_track, make_track,
                                          out_of_family)
 from agileflight.tracks.generate import MixedGenerator, load_generator_config, make_generator
@@ -50,6 +52,51 @@ def test_elements_tracks_carry_racing_elements_and_split_s_pairs_are_stacked():
                 dz = t.positions[i, 2] - t.positions[i + 1, 2]
                 assert CFG.stack_spacing[0] - 1e-6 <= dz <= CFG.stack_spacing[1] + 1e-6
     assert {"slalom", "s-bend", "ladder", "tight", "split-s"} <= set(seen)
+
+
+def split_s_pairs(cfg: FamilyConfig, seeds: range) -> list[tuple[float, float]]:
+    """(upper z, lower z) of every split-S pair of the elements tracks of these seeds."""
+    pairs = []
+    for seed in seeds:
+        t = generate_family_track("elements", cfg, np.random.default_rng(seed))
+        for i in range(t.num_gates - 1):
+            if np.allclose(t.positions[i, :2], t.positions[i + 1, :2]):
+                pairs.append((float(t.positions[i, 2]), float(t.positions[i + 1, 2])))
+    return pairs
+
+
+def test_stack_top_drop_moves_split_s_pairs_down_and_keeps_the_lower_gate_in_the_arena():
+    ceiling = CFG.bounds[5] - CFG.gate_half_height
+    floor = CFG.bounds[2] + CFG.gate_half_height
+    weights = (0.0, 0.0, 1.0, 0.0, 0.0)  # every corner a split-S
+    near = split_s_pairs(FamilyConfig(corner_weights=weights), range(30))
+    low = split_s_pairs(FamilyConfig(corner_weights=weights, stack_top_drop=(0.0, 2.0)), range(30))
+    assert len(near) >= 20 and len(low) >= 20
+    assert all(ceiling - 0.5 - 1e-6 <= hi <= ceiling + 1e-6 for hi, _ in near), "the default: near the ceiling"
+    assert min(hi for hi, _ in low) < ceiling - 1.0, "a larger drop dives lower"
+    for hi, lo in low:
+        assert lo >= floor - 1e-6, (hi, lo)
+        assert CFG.stack_spacing[0] - 1e-6 <= hi - lo <= CFG.stack_spacing[1] + 1e-6
+    # the SplitS layout's pair (3.4 m over 1.42 m) lies inside what the drop draws
+    assert any(abs(hi - 3.4) < 0.4 and lo < 1.8 for hi, lo in low)
+    with pytest.raises(ConfigError, match="stack_top_drop"):
+        FamilyConfig(stack_top_drop=(1.0, 0.5))
+
+
+def test_mixed_generator_overrides_change_only_the_kind_they_name():
+    base = MixedGenerator({"spline": 0.5, "elements": 0.5})
+    wide = MixedGenerator({"spline": 0.5, "elements": 0.5},
+                          overrides={"elements": ["stack_top_drop=[0.0, 2.0]", "corner_weights=[0, 0, 1, 0, 0]"]})
+    assert wide.generators["elements"].cfg.stack_top_drop == (0.0, 2.0)
+    assert base.generators["elements"].cfg.stack_top_drop == (0.0, 0.5)
+    seeds = range(40)
+    assert [base.kind_of(s) for s in seeds] == [wide.kind_of(s) for s in seeds], "the overrides leave the draw alone"
+    spline = [s for s in seeds if base.kind_of(s) == "spline"][:3]
+    assert all(base(s).positions.tolist() == wide(s).positions.tolist() for s in spline)
+    elements = [s for s in seeds if base.kind_of(s) == "elements"][:3]
+    assert any(base(s).positions.tolist() != wide(s).positions.tolist() for s in elements)
+    with pytest.raises(ConfigError, match="nope"):
+        MixedGenerator({"elements": 1.0}, overrides={"elements": ["nope=1"]})
 
 
 def pair_geometry(t, i: int) -> tuple[float, float, float]:
@@ -203,3 +250,21 @@ def test_training_never_draws_an_oof_test_track(oof):
     gen = make_mixed_generator({"elements": 1.0}, exclude=banned)
     for seed in range(20):
         assert not banned.contains(gen(seed))
+
+
+def test_a_runs_generator_overrides_name_kinds_it_draws_and_reach_its_task_set(tmp_path):
+    from agileflight.training.config import TasksConfig, TrainConfig
+    from agileflight.training.tasks import make_taskset
+
+    with pytest.raises(ConfigError, match=r"tasks.generator_overrides.polygon: not a generator this run draws"):
+        TasksConfig(generator="mix", mix={"spline": 1.0, "elements": 1.0},
+                    generator_overrides={"polygon": {"fill": [0.5, 0.6]}})
+    with pytest.raises(ConfigError, match=r"tasks.generator_overrides.elements: expected a mapping"):
+        TasksConfig(generator="elements", generator_overrides={"elements": [1, 2]})
+    tasks = TasksConfig(generator="mix", mix={"spline": 1.0, "elements": 1.0}, pool_size=2,
+                        generator_overrides={"elements": {"stack_top_drop": [0.0, 2.0]}})
+    ts = make_taskset(TrainConfig(num_envs=2, tasks=tasks), None)
+    try:
+        assert ts.source.make_track.generators["elements"].cfg.stack_top_drop == (0.0, 2.0)
+    finally:
+        ts.close()

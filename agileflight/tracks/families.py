@@ -65,6 +65,11 @@ class FamilyConfig:
     polygon_vertices: tuple[int, int] = (3, 6)
     element_vertices: tuple[int, int] = (3, 5)
     stack_spacing: tuple[float, float] = (2.0, 2.5)   # [m] vertical spacing of a split-S pair
+    # [m] how far below the highest gate position a split-S's upper gate sits; the pair moves up
+    # where its lower gate would sit below the lowest one. The default keeps split-S dives near
+    # the ceiling, as the out-of-family test set was drawn; a larger drop also dives low, as
+    # SplitS does (upper gate 3.4 m, lower 1.42 m)
+    stack_top_drop: tuple[float, float] = (0.0, 0.5)
     element_weights: tuple[float, ...] = (0.25, 0.3, 0.25, 0.2)  # of ELEMENTS, per polygon side
     corner_weights: tuple[float, ...] = (0.35, 0.45, 0.2, 0.0, 0.0)  # of CORNERS, per polygon corner
     hairpin_width: tuple[float, float] = (2.5, 4.0)  # [m] a hairpin's second gate beside its first
@@ -80,7 +85,7 @@ class FamilyConfig:
         require(len(self.bounds) == 6 and all(self.bounds[i] < self.bounds[i + 3] for i in range(3)),
                 "bounds", "expected [xmin, ymin, zmin, xmax, ymax, zmax] with min < max")
         for f in ("num_gates", "fill", "altitude_range", "corner_radius", "polygon_vertices",
-                  "element_vertices", "stack_spacing", "hairpin_width", "loop_reach", "loop_width",
+                  "element_vertices", "stack_spacing", "stack_top_drop", "hairpin_width", "loop_reach", "loop_width",
                   "loop_return"):
             lo, hi = getattr(self, f)
             require(0 <= lo <= hi, f, f"expected 0 <= min <= max, got {getattr(self, f)}")
@@ -316,8 +321,10 @@ def _corner_gates(kind: str, prev: np.ndarray, p: np.ndarray, nxt: np.ndarray, r
         bis = h_in + ((h_out - h_in + math.pi) % (2 * math.pi) - math.pi) / 2
         return [p.copy()], [bis]
     if kind == "split-s":
-        hi_z = cfg.bounds[5] - cfg.gate_half_height - rng.uniform(0.0, 0.5)
+        hi_z = cfg.bounds[5] - cfg.gate_half_height - rng.uniform(*cfg.stack_top_drop)
         lo_z = hi_z - rng.uniform(*cfg.stack_spacing)
+        lift = max(0.0, cfg.bounds[2] + cfg.gate_half_height - lo_z)
+        hi_z, lo_z = hi_z + lift, lo_z + lift
         top = np.array([p[0], p[1], hi_z])
         bottom = np.array([p[0], p[1], lo_z])
         return [top, bottom], [h_in, h_out]

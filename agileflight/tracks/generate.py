@@ -104,7 +104,8 @@ class MixedGenerator:
     (so the choice is as deterministic as each generator)."""
 
     def __init__(self, weights: dict[str, float], cfg_path: str | Path | None = None, stream: int = STREAM_TRAIN,
-                 exclude: "TestSet | None" = None, salt: tuple[int, ...] = ()):
+                 exclude: "TestSet | None" = None, salt: tuple[int, ...] = (),
+                 overrides: dict[str, list[str]] | None = None):
         bad = [k for k in weights if k not in KINDS]
         if bad:
             raise ValueError(f"unknown generator {bad[0]!r} in the mix (known: {', '.join(KINDS)})")
@@ -115,7 +116,9 @@ class MixedGenerator:
         self.p = w / w.sum()
         self.salt = tuple(salt)
         self.stream = stream
-        self.generators = {k: TrackGenerator(k, load_generator_config(k, cfg_path), stream, exclude, salt=salt)
+        overrides = overrides or {}
+        self.generators = {k: TrackGenerator(k, load_generator_config(k, cfg_path, overrides.get(k)), stream, exclude,
+                                             salt=salt)
                            for k in self.kinds if weights[k] > 0}
 
     def kind_of(self, seed: int) -> str:
@@ -140,6 +143,8 @@ def make_generator(kind: str, cfg_path: str | Path | None = None, exclude: "Test
 
 
 def make_mixed_generator(weights: dict[str, float], cfg_path: str | Path | None = None,
-                         exclude: "TestSet | None" = None) -> MixedGenerator:
-    """A training-stream generator drawing each seed's track from one of `weights`' kinds."""
-    return MixedGenerator(weights, cfg_path, STREAM_TRAIN, exclude)
+                         exclude: "TestSet | None" = None,
+                         overrides: dict[str, list[str]] | None = None) -> MixedGenerator:
+    """A training-stream generator drawing each seed's track from one of `weights`' kinds;
+    overrides: kind -> `key=value` items for that kind's section."""
+    return MixedGenerator(weights, cfg_path, STREAM_TRAIN, exclude, overrides=overrides)

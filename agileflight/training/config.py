@@ -27,6 +27,9 @@ class TasksConfig:
     generator: str = ""  # "" (fixed tracks) | a generator kind | mix
     mix: dict = field(default_factory=dict)  # kind -> weight, with generator: mix
     generator_config: str = ""  # YAML of the generator; default configs/tracks/generator.yaml
+    # kind -> {field: value}: a generator section's fields changed for this run only, so that an
+    # experiment widens a kind without changing the YAML that other runs and the test sets read
+    generator_overrides: dict = field(default_factory=dict)
     pool_size: int = 64  # tracks kept ready by the background generator
     seed: int = 0  # first generator seed (training stream)
     testset_seed: int = 0  # the test set whose tracks are never drawn
@@ -52,6 +55,11 @@ class TasksConfig:
         for kind, w in self.mix.items():
             require(kind in KINDS, f"tasks.mix.{kind}", f"unknown generator (known: {', '.join(KINDS)})")
             require(isinstance(w, (int, float)) and w >= 0, f"tasks.mix.{kind}", "weight must be a number >= 0")
+        drawn = set(self.mix) if self.generator == "mix" else {self.generator}
+        for kind, fields in self.generator_overrides.items():
+            require(kind in drawn, f"tasks.generator_overrides.{kind}",
+                    f"not a generator this run draws from (it draws: {', '.join(sorted(drawn - {''})) or 'none'})")
+            require(isinstance(fields, dict), f"tasks.generator_overrides.{kind}", "expected a mapping field: value")
 
 
 @dataclass

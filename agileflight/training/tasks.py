@@ -1,6 +1,7 @@
 """The task set a training config asks for."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from agileflight.training.config import DistillConfig, TrainConfig
@@ -33,8 +34,10 @@ def make_taskset(cfg: TrainConfig | DistillConfig, log_path: Path | None):
     # neither test set is ever drawn for training
     test = TestSet(build_testset(t.testset_seed) + build_oof_testset(t.testset_seed), t.testset_seed)
     cfg_path = t.generator_config or None
-    gen = (make_mixed_generator(t.mix, cfg_path, exclude=test) if t.generator == "mix"
-           else make_generator(t.generator, cfg_path, exclude=test))
+    overrides = {kind: [f"{k}={json.dumps(v)}" for k, v in fields.items()]
+                 for kind, fields in t.generator_overrides.items()}  # JSON is YAML: lists and numbers read back
+    gen = (make_mixed_generator(t.mix, cfg_path, exclude=test, overrides=overrides) if t.generator == "mix"
+           else make_generator(t.generator, cfg_path, exclude=test, overrides=overrides.get(t.generator)))
     pool = TrackPool(gen, size=t.pool_size, seed_start=t.seed)
     pool.start()
     return TaskSet.from_config(t.switching, cfg.num_envs, pool, log_path=log_path)
