@@ -109,3 +109,42 @@ def test_the_env_weights_its_progress_by_the_view_of_the_gate_next_before_the_st
     st = envs["state"]
     assert got["state"]["body_rate"].tolist() == pytest.approx(
         (-0.001 * ((st.sim.state.omega[:, :2] / st.sim.params.max_rates[:2]) ** 2).sum(-1)).tolist(), abs=1e-9)
+
+
+def test_in_view_by_hand():
+    """A 90-degree, 84 x 84 camera: half fields of view of 45 degrees across and up. A level
+    drone at the origin looking along +x; in the vertical plane through the axis the tilt adds
+    to the elevation, off it the frustum is not a cone, so azimuths are checked untilted."""
+    from agileflight.render.camera import CameraConfig, in_view
+
+    def d(az, el):
+        a, e = math.radians(az), math.radians(el)
+        return [5 * math.cos(e) * math.cos(a), 5 * math.cos(e) * math.sin(a), 5 * math.sin(e)]
+
+    def seen(cam, *points):
+        n = len(points)
+        return in_view(cam, torch.zeros(n, 3), torch.tensor([[1.0, 0, 0, 0]] * n), torch.tensor(points)).tolist()
+
+    flat, tilted = CameraConfig(hfov_deg=90.0, tilt_deg=0.0), CameraConfig(hfov_deg=90.0, tilt_deg=30.0)
+    # 40 deg aside: in, 50: out; 44 deg up: in, 46: out; behind: out
+    assert seen(flat, d(0, 0), d(40, 0), d(-50, 0), d(0, 44), d(0, -46), d(180, 0)) == [True, True, False, True, False, False]
+    # tilted 30 deg up: 74 deg up is 44 above the axis (in), -16 is 46 below (out), -14 is 44 below (in)
+    assert seen(tilted, d(0, 30), d(0, 74), d(0, -16), d(0, -14)) == [True, True, False, True]
+    # the drone yawed 90 degrees left sees the point at azimuth 90 straight ahead
+    assert in_view(flat, torch.zeros(1, 3), torch.tensor([yaw(90.0)]), torch.tensor([d(90, 0)])).item()
+
+
+def test_the_view_penalty_charges_each_step_the_next_gate_is_out_of_the_image():
+    with pytest.raises(ConfigError, match="view"):
+        RewardConfig(view=0.1)
+    env = RacingEnv(EnvConfig(start_jitter=(0, 0, 0), reward=RewardConfig(view=-0.1)), [line_track()] * 2)
+    env.reset(training=False)
+    env.sim.state.quat[1] = torch.tensor(yaw(120.0))  # slot 1 looks away from gate 0
+    a = torch.zeros(2, 4)
+    a[:, 0] = env.hover_action
+    terms = env.step(a)[4]["terms"]
+    assert terms["view"].tolist() == pytest.approx([0.0, -0.1])
+    # off by default: no such term
+    plain = RacingEnv(EnvConfig(start_jitter=(0, 0, 0)), [line_track()])
+    plain.reset(training=False)
+    assert "view" not in plain.step(a[:1])[4]["terms"]

@@ -24,6 +24,7 @@ from agileflight.config import require
 from agileflight.envs.observation import FRAMES, OBS_DIM, gate_corners, state_observation
 from agileflight.envs.reward import TERMS, RewardConfig, StepOutcome, reward_terms
 from agileflight.envs.vision_reward import view_quality, vision_reward_terms
+from agileflight.render.camera import in_view
 from agileflight.render.gates import GateImageConfig, GateRenderer
 from agileflight.sim.model import QuadParams, Randomization, load_quad
 from agileflight.sim.simulator import SimConfig, Simulator
@@ -118,7 +119,7 @@ class RacingEnv:
         self.ep_gates = torch.zeros(n, dtype=torch.long, device=dev)
         self.ep_laps = torch.zeros(n, dtype=torch.long, device=dev)
         self.ep_best_lap = torch.full((n,), float("inf"), **f32)
-        self.ep_terms = {k: torch.zeros(n, **f32) for k in TERMS}
+        self.ep_terms = {k: torch.zeros(n, **f32) for k in TERMS + (("view",) if cfg.reward.view else ())}
         self.hover_action = self.sim.params.hover_command().to(dev)  # per slot (its drone's randomized mass)
         self.random_start = cfg.random_start_gate + cfg.random_start_pose
         self._obs = None
@@ -297,6 +298,10 @@ class RacingEnv:
             terms = vision_reward_terms(rc, outcome, rho)
         else:
             terms = reward_terms(rc, outcome, self.gates.half_size)
+        if rc.view:  # the gate that is next after this step: the one to keep in sight now
+            upcoming = torch.where(ev.passed, (self.next_gate + 1) % self.gates.count, self.next_gate)
+            seen = in_view(self.cfg.image.camera, s.pos, s.quat, self.gates.centers[rows, upcoming])
+            terms["view"] = rc.view * (~seen).to(torch.float32)
         reward = sum(terms.values())
         self.action = action
         self.steps += 1

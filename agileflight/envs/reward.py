@@ -42,11 +42,16 @@ class RewardConfig:
     diff_xy: float | None = None  # lambda_diff,xy
     diff_z: float | None = None  # lambda_diff,z
     linear: float | None = None  # lambda_linear: weight of |da| beside da^2
+    # per step while the next gate's centre is outside the camera's image (env.image.camera), in
+    # either column; 0: off, as in the paper. For a state teacher of the vision student: the
+    # student cannot follow a teacher that flies at gates it does not see
+    view: float = 0.0
     lowpass_hz: float = 6.0  # cutoff of the action low-pass filter
 
     def __post_init__(self) -> None:
         require(self.kind in KINDS, "kind", f"unknown {self.kind!r} (known: {', '.join(KINDS)})")
         require(self.lowpass_hz > 0, "lowpass_hz", f"must be positive, got {self.lowpass_hz}")
+        require(self.view <= 0, "view", f"a penalty: must be <= 0, got {self.view}")
         for f in fields(self):
             if f.name in KINDS[self.kind] and getattr(self, f.name) is None:
                 setattr(self, f.name, KINDS[self.kind][f.name])

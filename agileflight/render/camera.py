@@ -95,3 +95,13 @@ def world_to_camera(cfg: CameraConfig, pos: torch.Tensor, quat: torch.Tensor) ->
     offset = torch.tensor(cfg.offset, dtype=torch.float32, device=pos.device)
     centre = pos.to(torch.float32) + r_wb @ offset
     return r_cw, centre
+
+
+def in_view(cfg: CameraConfig, pos: torch.Tensor, quat: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
+    """[N] bool: each drone's point (world [N, 3]) projects inside its image, in front of the near plane."""
+    r_cw, centre = world_to_camera(cfg, pos, quat)
+    p = (r_cw @ (points.to(torch.float32) - centre).unsqueeze(-1)).squeeze(-1)  # camera frame: x right, y down, z ahead
+    tx = 0.5 * cfg.width / cfg.focal  # tan of the half field of view, across and up
+    ty = 0.5 * cfg.height / cfg.focal
+    z = p[:, 2]
+    return (z > cfg.near) & (p[:, 0].abs() <= tx * z) & (p[:, 1].abs() <= ty * z)
