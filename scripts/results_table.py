@@ -307,6 +307,35 @@ def broad_mix() -> list[str]:
     return ["", "## The broad mix in the body frame", "", BROAD_INTRO, "", *table, "", BROAD_TEXT]
 
 
+def crash_sites() -> list[str]:
+    """Where a generalist crashes on a development set of out-of-family tracks (docs/crash_sites/, written by
+    scripts/crash_sites.py): how many flights hit the frame of the gate they fly at, how far off its centre and
+    how far off its pass direction they were flying."""
+    path = ROOT / "docs" / "crash_sites" / "generalist_state_body_broad_dev7.json"
+    if not path.is_file():
+        return []
+    r = json.loads(path.read_text())
+    frame = [s for s in r["sites"] if s["crash"] == "gate" and abs(s["along_m"]) < 0.5]
+    if not frame:
+        return []
+    off = sorted(max(s["across_m"], abs(s["above_m"])) for s in frame)  # the opening is square: the larger offset
+    angle = sorted(s["angle_to_pass_deg"] for s in frame)
+    wide = sum(a > 45 for a in angle)
+    med = lambda v: v[len(v) // 2]  # noqa: E731
+    return ["", "## Where the body-frame generalist crashes", "",
+            f"`models/generalist_state_body_broad/` flown once per track, deterministically from its start, on the 36 "
+            f"family tracks of a development set drawn like the out-of-family test set with another seed (`agileflight "
+            f"tracks testset --family oof --seed 7 --out DEV`, then `python scripts/crash_sites.py "
+            f"models/generalist_state_body_broad/model.pt DEV/oof-*.yaml --json {path.relative_to(ROOT)}`; neither "
+            f"test set, and nothing was selected on it). {len(r['sites'])} of {r['tracks']} flights crash, "
+            f"{len(frame)} of them into the frame of the gate they fly at, within 0.5 m of its plane: "
+            f"{off[0]:.2f}-{off[-1]:.2f} m off its centre across or up at the last step before the crash (median "
+            f"{med(off):.2f}; the square opening's half-width is 0.75 m, the drone's collision radius 0.15 m), flying {angle[0]:.0f}-{angle[-1]:.0f}° off its pass direction (median "
+            f"{med(angle):.0f}°; more than 45° in {wide}). The policy does not lose the track: it reaches the next gate "
+            "late in a turn onto it, still flying across its opening, and clips the frame: the failures point at that "
+            "turn onto a gate within a few metres of it, not at gates the policy cannot find."]
+
+
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     """Per core track: the generalist zero-shot, fine-tuned and the specialist (each on that
     track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
@@ -668,6 +697,7 @@ def main() -> int:
         "and validation set as the loops stage.", UNIFORM_MIX_TEXT)
     lines += broad_mix()
     lines += distance_cap()
+    lines += crash_sites()
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "
