@@ -166,14 +166,15 @@ def one_gate(yaw=0.0, n=1):
     )
 
 
-def fly_straight(lateral, vertical, speed=10.0, steps=80):
+def fly_straight(lateral, vertical, speed=10.0, steps=80, geo=None):
     """A drone coasting along +x at constant speed (gravity cancelled), through gate 0 at x=5."""
+    geo = geo or GateGeometry()
     gates = one_gate()
     pos = torch.tensor([[0.0, lateral, 3.0 + vertical]])
     result = dict(passed=False, error=None, crashed=False)
     for _ in range(steps):
         new = pos + torch.tensor([[speed * 0.02, 0.0, 0.0]])
-        ev = check_gates(pos, new, torch.tensor([0]), gates, 0.15, GateGeometry())
+        ev = check_gates(pos, new, torch.tensor([0]), gates, 0.15, geo)
         if ev.passed.item():
             result.update(passed=True, error=ev.error.item())
         if ev.crashed.item():
@@ -198,6 +199,29 @@ def test_beside_the_gate_misses_without_crash():
 def test_into_the_frame_crashes(lateral):
     r = fly_straight(lateral, 0.0, speed=30.0)  # fast enough to cross the frame in one step
     assert r["crashed"] and not r["passed"]
+
+
+def test_clearance_widens_the_frames_for_the_drone_but_not_the_ground():
+    # 0.55 m off centre: inside the 0.75 m half-opening less the 0.15 m radius, not less 0.25 m
+    assert fly_straight(0.55, 0.0)["passed"]
+    margin = GateGeometry(clearance=0.1)
+    r = fly_straight(0.55, 0.0, speed=30.0, geo=margin)
+    assert r["crashed"] and not r["passed"]
+    assert fly_straight(0.45, 0.0, geo=margin)["passed"]
+    ev = check_gates(torch.tensor([[0.0, 0, 0.3]]), torch.tensor([[0.0, 0, 0.2]]), torch.tensor([0]), one_gate(), 0.15,
+                     margin)
+    assert not ev.hit_ground.item(), "0.2 m above the ground is clear of the 0.15 m radius, margin or not"
+    with pytest.raises(ConfigError, match="clearance"):
+        GateGeometry(clearance=-0.1)
+
+
+def test_evaluation_flies_without_the_training_clearance():
+    from agileflight.envs.racing import EnvConfig
+    from agileflight.eval.evaluate import evaluation_env_config
+
+    cfg = EnvConfig()
+    cfg.sim.gate = GateGeometry(clearance=0.1)
+    assert evaluation_env_config(cfg, 100, (0, 0, 0), compile=False).sim.gate.clearance == 0.0
 
 
 def test_wrong_direction_does_not_pass():

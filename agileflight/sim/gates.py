@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import torch
 
+from agileflight.config import require
+
 
 @dataclass
 class Gates:
@@ -59,6 +61,12 @@ class Gates:
 class GateGeometry:
     frame_width: float = 0.25  # width of the frame around the opening [m]
     frame_depth: float = 0.1  # thickness of the frame along the pass direction [m]
+    # [m] added to the drone's collision radius against frames (not the ground): a training-time
+    # margin that teaches passing gates with room to spare; evaluation flies with none
+    clearance: float = 0.0
+
+    def __post_init__(self) -> None:
+        require(self.clearance >= 0, "clearance", f"must be >= 0, got {self.clearance}")
 
 
 def to_local(pos: torch.Tensor, gates: Gates):
@@ -118,9 +126,10 @@ def check_gates(
     bc = b0 + t * (b1 - b0)
     mc = torch.maximum(ac.abs(), bc.abs())
     h = gates.half_size.unsqueeze(-1)
-    inside = mc < h - radius
-    hit_at_crossing = crossed & (mc >= h - radius) & (mc <= h + geo.frame_width + radius)
-    hit_end = frame_distance(u1, a1, b1, gates.half_size, geo) < radius
+    r = radius + geo.clearance  # against the frames
+    inside = mc < h - r
+    hit_at_crossing = crossed & (mc >= h - r) & (mc <= h + geo.frame_width + r)
+    hit_end = frame_distance(u1, a1, b1, gates.half_size, geo) < r
     hit_gate = ((hit_at_crossing | hit_end) & gates.mask).any(-1)
 
     is_next = torch.nn.functional.one_hot(next_gate, gates.max_gates).bool()
