@@ -253,6 +253,14 @@ CAP_TEXT = ("In-family nothing moves (82.6 % and 77.8 % against 82.6 % and 77.5 
             "would learn the capped values as they are; none has been yet.")
 
 
+CAP_TRAINED_TEXT = ("Trained with the cap, both checkpoints fly more of the out-of-family set than the uncapped run's at the "
+                    "same budget and seed: 57.6 % at the validation pick (53.6 % uncapped) and 61.0 % at 5·10^7 (50.1 %), "
+                    "S_pw 0.1512 and 0.1554 against 0.1426 and 0.1376, with the in-family set level (88.5 % against 89.8 %) "
+                    "or better (92.7 % against 88.8 %), though 0.3-0.7 s slower on BigS. The gain is in the racing elements "
+                    "and the Lissajous figures; the published layouts stay where they were (0-8 %): CPC and AlphaPilot, "
+                    "whose gates lie farthest apart, are flown by neither run. Seed 1 of the uncapped run reached 56.2 % and "
+                    "58.6 %: one seed of the capped run is at the edge of that spread, not beyond it.")
+
 BROAD_INTRO = ("Every stage above continues a policy first trained on a narrower mix. These runs train from scratch "
                "on the loops stage's mix (the paper's spline generator 0.3, wider splines 0.2, racing elements 0.15, "
                "wider elements 0.1, loops 0.25) with its start poses (a quarter of the episodes from a random pose in "
@@ -279,6 +287,21 @@ BROAD_TEXT = ("Trained from scratch on the broad mix, both frames fly more of th
               "validation out-of-family success at 6-16 %. Between the frames, out-of-family success differs by less "
               "than two checkpoints of one run do (the world-frame run: 59.8 % at its pick, 50.4 % at its end); one "
               "world-frame seed so far.")
+
+
+# generalist_state_body_broad seed 0 at 5e7 env-steps: what the one-change runs below compare with
+BODY_BROAD_5E7 = (
+    ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 0, validation pick within 5·10^7",
+     ROOT / "docs" / "ablation_body_broad", "eval_best_val_0050M"),
+    ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 0, at 5·10^7",
+     ROOT / "docs" / "ablation_body_broad", "eval_step_0050M"))
+
+
+def one_change(folder: str, label: str, config: str, title: str, intro: str, text: str) -> list[str]:
+    """A 5·10^7 run that changes one thing against generalist_state_body_broad seed 0."""
+    return later_stage(folder, label, config, "5·10^7 env-steps", title,
+                       intro + " Same seed, budget and validation set as `generalist_state_body_broad.yaml` at 5·10^7.",
+                       text, compare=BODY_BROAD_5E7)
 
 
 def broad_mix() -> list[str]:
@@ -697,6 +720,11 @@ def main() -> int:
         "and validation set as the loops stage.", UNIFORM_MIX_TEXT)
     lines += broad_mix()
     lines += distance_cap()
+    lines += one_change("ablation_body_broad_cap", "capped", "generalist_state_body_broad_cap.yaml",
+                        "Trained with the gate distance capped",
+                        "`generalist_state_body_broad_cap.yaml` trains the broad mix in the body frame with "
+                        "`env.gate_distance_cap: 10` from the start (above, the cap was applied to policies trained "
+                        "without it).", CAP_TRAINED_TEXT)
     lines += crash_sites()
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
