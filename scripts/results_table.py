@@ -261,6 +261,15 @@ CAP_TRAINED_TEXT = ("Trained with the cap, both checkpoints fly more of the out-
                     "whose gates lie farthest apart, are flown by neither run. Seed 1 of the uncapped run reached 56.2 % and "
                     "58.6 %: one seed of the capped run is at the edge of that spread, not beyond it.")
 
+DIVES_TEXT = ("The dives are what the published layouts lacked. Out of family, their four (AlphaPilot, CPC and "
+              "agile_flight's two envsim SplitS files) go from 0 % at the uncapped run's validation pick and 7 % at its "
+              "5·10^7 snapshot to 52 % and 18 % (CPC 100 % and 0 %, the envsim SplitS 24 % and 40 %, the older envsim "
+              "file 84 % and 32 %, AlphaPilot 0 %); in family, SplitS itself from 0 % and 68 % to 16 % and 100 %. Out of "
+              "family as a whole 56.4 % and 56.8 % against 53.6 % and 50.1 %, in family 89.6 % and 92.5 % against 89.8 % "
+              "and 88.8 %, BigS 0.1-0.2 s faster; the racing elements fell (42 % against 48-53 %). Which SplitS-like "
+              "layouts a checkpoint flies still changes from one checkpoint to the next: one seed, two checkpoints.")
+
+
 BROAD_INTRO = ("Every stage above continues a policy first trained on a narrower mix. These runs train from scratch "
                "on the loops stage's mix (the paper's spline generator 0.3, wider splines 0.2, racing elements 0.15, "
                "wider elements 0.1, loops 0.25) with its start poses (a quarter of the episodes from a random pose in "
@@ -725,6 +734,12 @@ def main() -> int:
                         "`generalist_state_body_broad_cap.yaml` trains the broad mix in the body frame with "
                         "`env.gate_distance_cap: 10` from the start (above, the cap was applied to policies trained "
                         "without it).", CAP_TRAINED_TEXT)
+    lines += one_change("ablation_body_broad_dives", "dives", "generalist_state_body_broad_dives.yaml",
+                        "Split-S dives at every height",
+                        "`generalist_state_body_broad_dives.yaml` trains the broad mix in the body frame with the split-S "
+                        "pairs of the racing-element kinds placed up to 2 m lower (`tasks.generator_overrides`, "
+                        "`stack_top_drop: [0.0, 2.0]`; docs/tracks.md): lower gates from 1 m up, as on SplitS, where "
+                        "they were never below 2 m.", DIVES_TEXT)
     lines += crash_sites()
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
