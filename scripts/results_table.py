@@ -270,6 +270,16 @@ DIVES_TEXT = ("The dives are what the published layouts lacked. Out of family, t
               "layouts a checkpoint flies still changes from one checkpoint to the next: one seed, two checkpoints.")
 
 
+CLEARANCE_TEXT = ("Out of family 57.4 % and 58.0 % (S_pw 0.1541 and 0.1557) against 53.6 % and 50.1 % (0.1426 and 0.1376), "
+                  "in family 89.5 % and 86.6 % against 89.8 % and 88.8 %, a little slower on BigS and Kidney; SplitS and "
+                  "the published layouts are not flown. The margin did not remove the crashes it was aimed at: flown "
+                  "on the same development set (`python scripts/crash_sites.py "
+                  "runs/generalist_state_body_broad_clearance/checkpoints/latest.pt DEV/oof-*.yaml --json "
+                  "docs/crash_sites/generalist_state_body_broad_clearance_dev7.json`), the final checkpoint crashes "
+                  "on 14 of 36 tracks as before, 12 of them into the frame of the gate it flies at, now 0.6-1.4 m off "
+                  "its centre: the policy misses those gates by more than a margin, late in the turn onto them.")
+
+
 BROAD_INTRO = ("Every stage above continues a policy first trained on a narrower mix. These runs train from scratch "
                "on the loops stage's mix (the paper's spline generator 0.3, wider splines 0.2, racing elements 0.15, "
                "wider elements 0.1, loops 0.25) with its start poses (a quarter of the episodes from a random pose in "
@@ -740,6 +750,12 @@ def main() -> int:
                         "pairs of the racing-element kinds placed up to 2 m lower (`tasks.generator_overrides`, "
                         "`stack_top_drop: [0.0, 2.0]`; docs/tracks.md): lower gates from 1 m up, as on SplitS, where "
                         "they were never below 2 m.", DIVES_TEXT)
+    lines += one_change("ablation_body_broad_clearance", "clearance", "generalist_state_body_broad_clearance.yaml",
+                        "Passing gates with room to spare",
+                        "`generalist_state_body_broad_clearance.yaml` trains the broad mix in the body frame with the "
+                        "frames 0.1 m nearer the drone (`env.sim.gate.clearance: 0.1`: its 0.15 m collision radius counts "
+                        "as 0.25 m against frames in training; evaluation and validation fly the nominal world), after the "
+                        "crash sites above.", CLEARANCE_TEXT)
     lines += crash_sites()
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "

@@ -13,3 +13,9 @@ env:
   sim:
     gate:
       clearance: 0.1
+# Result (docs/results.md, "Passing gates with room to spare"; 25 runs per track, seed 0):
+# validation pick (4.61e7): in-family S_pw 0.2617 / 89.5 %, out-of-family 0.1541 / 57.4 %;
+# final (5e7): 0.2552 / 86.6 %, 0.1557 / 58.0 %.
+# Evaluated with: agileflight eval --checkpoint runs/generalist_state_body_broad_clearance/checkpoints/best_val.pt
+#   --tracks configs/testset --runs 25 --seed 0 --json docs/ablation_body_broad_clearance/eval_best_val_testset.json
+#   (and configs/testset_oof -> eval_best_val_testset_oof.json; latest.pt -> eval_final_*.json)
