@@ -335,10 +335,7 @@ def broad_mix() -> list[str]:
             ("world frame, broad mix: `generalist_state_broad.yaml`, validation pick", docs / "ablation_broad",
              "eval_best_val_testset"),
             ("world frame, broad mix: `generalist_state_broad.yaml`, final", docs / "ablation_broad", "eval_final_testset"),
-            ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 0, validation pick within 5·10^7",
-             docs / "ablation_body_broad", "eval_best_val_0050M"),
-            ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 0, at 5·10^7", docs / "ablation_body_broad",
-             "eval_step_0050M"),
+            *BODY_BROAD_5E7,
             ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 1, validation pick", abl,
              "generalist_state_body_broad_s1"),
             ("body frame, broad mix: `generalist_state_body_broad.yaml` seed 1, final (5·10^7)", abl,
@@ -583,6 +580,8 @@ def validation_agreement() -> list[str]:
     for d in sorted((ROOT / "docs").glob("ablation_*")):
         if (d / "eval_best_val_testset.json").is_file() and (d / "eval_final_testset.json").is_file():
             runs.append((f"`docs/{d.name}/`", d, "eval_best_val_testset", "eval_final_testset"))
+    if not runs:
+        return []
     lines = ["| run | pick at [M env-steps] | pick: in-family / out-of-family S_pw | final | pick better: in-family, "
              "out-of-family, mean |", "|---|---|---|---|---|"]
     better, gains = {"in": 0, "oof": 0, "mean": 0}, []
@@ -596,8 +595,6 @@ def validation_agreement() -> list[str]:
         lines.append(f"| {label} | {pa['env_steps'] / 1e6:.1f} of {fa['env_steps'] / 1e6:.1f} | {pa['s_pw']:.4f} / "
                      f"{pb['s_pw']:.4f} | {fa['s_pw']:.4f} / {fb['s_pw']:.4f} | "
                      + ", ".join("yes" if wins[k] else "no" for k in ("in", "oof", "mean")) + " |")
-    if not runs:
-        return []
     n = len(runs)
     return ["", "## Does validation pick the better checkpoint?", "", AGREEMENT_INTRO, "", *lines, "",
             f"Over {n} runs the validation pick is the better of the two on the in-family set in {better['in']}, on the "

@@ -10,10 +10,11 @@ import argparse
 
 import numpy as np
 
+from agileflight.config import config_path, load_config_data
 from agileflight.tracks.generate import MixedGenerator
 
-# the broad mix of configs/experiments/generalist_state_loops.yaml and generalist_state_body_broad.yaml
-MIX = {"spline": 0.3, "spline_wide": 0.2, "elements": 0.15, "elements_wide": 0.1, "elements_loops": 0.25}
+# the broad mix, as generalist_state_body_broad.yaml trains on it (from generalist_state_loops.yaml)
+MIX = load_config_data(config_path("experiments", "generalist_state_body_broad.yaml"))["tasks"]["mix"]
 ELEMENT_KINDS = ("elements", "elements_wide", "elements_loops")
 
 

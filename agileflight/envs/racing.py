@@ -298,8 +298,8 @@ class RacingEnv:
             terms = vision_reward_terms(rc, outcome, rho)
         else:
             terms = reward_terms(rc, outcome, self.gates.half_size)
-        if rc.view:  # the gate that is next after this step: the one to keep in sight now
-            upcoming = torch.where(ev.passed, (self.next_gate + 1) % self.gates.count, self.next_gate)
+        upcoming = torch.where(ev.passed, (self.next_gate + 1) % self.gates.count, self.next_gate)  # next after the step
+        if rc.view:  # the gate to keep in sight now is the one next after this step
             seen = in_view(self.cfg.image.camera, s.pos, s.quat, self.gates.centers[rows, upcoming])
             terms["view"] = rc.view * (~seen).to(torch.float32)
         reward = sum(terms.values())
@@ -315,7 +315,7 @@ class RacingEnv:
         self.ep_laps += lap_done.long()
         self.last_gate0 = torch.where(through0, t_now, self.last_gate0)
         self.ep_gates += ev.passed.long()
-        self.next_gate = torch.where(ev.passed, (self.next_gate + 1) % self.gates.count, self.next_gate)
+        self.next_gate = upcoming
         self.dist = (self.gates.centers[rows, self.next_gate] - s.pos).norm(dim=-1)
         self.ep_return += reward
         for k, v in terms.items():
