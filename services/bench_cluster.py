@@ -300,12 +300,12 @@ def codec_figures(config: str, overrides: list[str], workers: int) -> dict:
     import torch
 
     from agileflight.cluster import wire
-    from agileflight.envs.racing import RacingEnv
+    from agileflight.envs.observation import obs_dim
     from agileflight.rl.ppo import PPO, Rollout
     from agileflight.training.config import load_train_config
 
     cfg = load_train_config(config, overrides)
-    T, N, D = cfg.rollout_steps, max(1, cfg.num_envs // workers), RacingEnv.obs_dim
+    T, N, D = cfg.rollout_steps, max(1, cfg.num_envs // workers), obs_dim(cfg.env.gates_observed)
     z = torch.zeros(T, N, dtype=torch.bool)
     r = Rollout(torch.randn(T, N, D), torch.randn(T, N, 4), torch.randn(T, N), torch.randn(T, N), z, z.clone(),
                 torch.randn(N, D), torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long),

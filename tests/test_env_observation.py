@@ -14,6 +14,7 @@ import pytest
 import torch
 
 from agileflight.envs.racing import EnvConfig, RacingEnv
+from agileflight.sim.dynamics import rotation_matrix
 from agileflight.tracks.track import Track
 
 ROLL, PITCH, YAW = -0.7, 0.4, 2.2
@@ -200,3 +201,34 @@ def test_a_gate_beyond_the_distance_cap_is_observed_at_the_cap_with_its_shape():
     assert np.allclose(env._observe()[0].double().numpy()[16:19], R.T @ (centre + [0.0, 0.75, 0.75]), atol=1e-5)
     with pytest.raises(ValueError, match="gate_distance_cap"):
         EnvConfig(gate_distance_cap=-1.0)
+
+
+def test_a_third_gate_observed_adds_its_corners_from_the_second():
+    # three gates in a row along +x, 10 m apart, the third one a metre higher
+    t = Track("row", positions=[[0.0, 0, 3], [10.0, 0, 3], [20.0, 0, 4]], yaws=[0.0, 0.0, 0.0], gate_size=1.5,
+              bounds=[-20, -20, 0, 30, 20, 10], start_position=[-4.0, 1.0, 3.5], start_yaw=0.0)
+    envs = {}
+    for gates in (2, 3):
+        for frame in ("world", "body"):
+            env = RacingEnv(EnvConfig(start_jitter=(0, 0, 0), gates_observed=gates, observation_frame=frame), [t])
+            env.reset(training=False)
+            envs[gates, frame] = env
+    for frame in ("world", "body"):
+        two, three = envs[2, frame]._observe()[0], envs[3, frame]._observe()[0]
+        assert two.shape == (40,) and three.shape == (52,) and envs[3, frame].obs_dim == 52
+        assert torch.allclose(three[:40], two, atol=1e-6)  # the paper's 40 values come first, unchanged
+    R = rotation_matrix(envs[3, "body"].sim.state.quat)[0].numpy()
+    third_world = envs[3, "world"]._observe()[0].double().numpy()[40:].reshape(4, 3)
+    assert np.allclose(third_world, [[10.0, 0.0, 1.0]] * 4, atol=1e-5)  # every corner: the same shift
+    third_body = envs[3, "body"]._observe()[0].double().numpy()[40:].reshape(4, 3)
+    assert np.allclose(third_body, third_world @ R, atol=1e-5)
+    env = envs[3, "world"]
+    env.cfg.gate_distance_cap = 5.0  # each gate capped from the one before it: the third at 5 m from the second
+    assert np.allclose(env._observe()[0].double().numpy()[40:43], np.array([10.0, 0.0, 1.0]) * 5 / math.sqrt(101),
+                       atol=1e-5)
+    env.next_gate[0] = 2  # past the last gate the observation wraps round to gate 0, then gate 1
+    o = env._observe()[0].double().numpy()
+    assert np.allclose(o[28:31], [-5.0 * 20 / math.sqrt(401), 0.0, -5.0 / math.sqrt(401)], atol=1e-5)
+    assert np.allclose(o[40:43], [5.0, 0.0, 0.0], atol=1e-5)
+    with pytest.raises(ValueError, match="gates_observed"):
+        EnvConfig(gates_observed=0)

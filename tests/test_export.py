@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from agileflight.envs.observation import OBS_DIM
 from agileflight.envs.racing import RacingEnv
 from agileflight.eval.evaluate import evaluation_env_config, load_policy
 from agileflight.export.bundle import export_policy
@@ -151,7 +152,7 @@ def test_a_recurrent_actor_is_refused_clearly():
     from agileflight.rl.networks import NetworkConfig
     from agileflight.rl.ppo import PPO, PPOConfig
 
-    ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, PPOConfig(network=NetworkConfig(actor="lstm", lstm_hidden=8)))
+    ppo = PPO(OBS_DIM, RacingEnv.act_dim, PPOConfig(network=NetworkConfig(actor="lstm", lstm_hidden=8)))
     with pytest.raises(ValueError, match="LSTM actor"):
         DeployedPolicy.from_ppo(ppo)
 
@@ -174,3 +175,21 @@ def test_body_frame_layout_names_the_values_the_env_gives():
         assert o[names[f"vel_{a}"]] == pytest.approx((R.T @ s.vel[0].numpy())[k], abs=1e-4)
     axis = [o[names[f"next_gate_axis_{a}"]] for a in "xyz"]
     assert sum(v * v for v in axis) == pytest.approx(1.0, abs=1e-5)
+
+
+def test_layout_names_each_further_gate_observed():
+    from agileflight.envs.observation import gate_corners
+    from agileflight.envs.racing import EnvConfig
+
+    env = RacingEnv(EnvConfig(gates_observed=4, start_jitter=(0, 0, 0)), resolve_tracks(["splits"]), seed=1)
+    obs = env.reset(training=False)
+    entries = observation_entries("world", 4)
+    names = {e["name"]: i for i, e in enumerate(entries)}
+    assert len(names) == len(entries) == obs.shape[1] == 64
+    corners, g = gate_corners(env.gates)[0], int(env.next_gate[0])
+    count = int(env.gates.count[0])
+    for k, before in ((2, "gate_after"), (3, "gate_2_after")):
+        a, b = corners[(g + k - 1) % count], corners[(g + k) % count]
+        for j, axis in enumerate("xyz"):
+            want = (b[0, j] - a[0, j]).item()
+            assert obs[0, names[f"gate_{k}_after_top_left_minus_{before}_top_left_{axis}"]].item() == pytest.approx(want, abs=1e-4)

@@ -11,6 +11,7 @@ import pytest
 import torch
 
 import agileflight.rl.ppo as ppo_mod
+from agileflight.envs.observation import OBS_DIM
 from agileflight.envs.racing import EnvConfig, RacingEnv
 from agileflight.rl.ppo import PPO, PPOConfig, Rollout
 from agileflight.tracks.track import Track
@@ -130,7 +131,7 @@ def test_collect_hands_the_final_observation_of_a_truncated_episode_to_the_updat
                   bounds=[-20, -20, 0, 30, 20, 10], start_position=[-2.0, 0, 3], start_yaw=0.0)
     env = RacingEnv(EnvConfig(max_steps=3, start_jitter=(0.0, 0.0, 0.0)), [track, track], seed=1)
     torch.manual_seed(0)
-    ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, PPOConfig(minibatch=14, epochs=1))
+    ppo = PPO(OBS_DIM, RacingEnv.act_dim, PPOConfig(minibatch=14, epochs=1))
     roll, _, _ = collect(env, ppo, env.reset(), 7, EpisodeStats())
     assert not roll.terminated.any()
     assert roll.truncated.nonzero().tolist() == [[2, 0], [2, 1], [5, 0], [5, 1]]

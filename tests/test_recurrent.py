@@ -203,6 +203,7 @@ def test_rollouts_of_lstm_actors_join_with_their_states():
 def test_an_lstm_actor_on_the_racing_env_the_way_collect_will_carry_it():
     """The trainer's wiring: state and starts carried across rollouts, a done or a new track
     resets a slot; the update re-runs the racing rollout as it was acted."""
+    from agileflight.envs.observation import OBS_DIM
     from agileflight.envs.racing import EnvConfig, RacingEnv
     from agileflight.tracks.library import load_library_track
 
@@ -210,7 +211,7 @@ def test_an_lstm_actor_on_the_racing_env_the_way_collect_will_carry_it():
     env = RacingEnv(from_dict(EnvConfig, {"max_steps": 7, "sim": {"compile": False}}),
                     [load_library_track("oval")] * 3, seed=0)
     net = NetworkConfig(actor="lstm", lstm_hidden=8, actor_hidden=[8], critic_hidden=[8])
-    ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, PPOConfig(network=net, bptt=4, minibatch=12, epochs=1))
+    ppo = PPO(OBS_DIM, RacingEnv.act_dim, PPOConfig(network=net, bptt=4, minibatch=12, epochs=1))
     ppo.norm.count = 1e15  # keep the normalization still, so the re-run is comparable
     obs = env.reset()
     state, starts = ppo.initial_state(3), torch.ones(3, dtype=torch.bool)
@@ -229,7 +230,7 @@ def test_an_lstm_actor_on_the_racing_env_the_way_collect_will_carry_it():
         st = {k: torch.stack(v) for k, v in b.items()}
         roll = Rollout(st["obs"], st["act"], st["logp"], st["rew"], st["term"], st["trunc"], obs.clone(),
                        torch.tensor(trunc_t, dtype=torch.long), torch.tensor(trunc_n, dtype=torch.long),
-                       torch.stack(trunc_obs) if trunc_obs else torch.zeros(0, RacingEnv.obs_dim), ppo.version,
+                       torch.stack(trunc_obs) if trunc_obs else torch.zeros(0, OBS_DIM), ppo.version,
                        hidden=hidden, starts=st["starts"])
         assert roll.starts[1:].any()  # max_steps 7: episodes end inside the rollout
         rerun = sequence_log_prob(ppo.actor, ppo.norm(roll.obs), roll.actions, roll.starts, roll.hidden, 4)

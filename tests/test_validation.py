@@ -47,10 +47,11 @@ def test_validation_does_not_touch_the_training_random_state():
 
     v.in_family, v.out_of_family = [load_library_track("oval")], [load_library_track("splits")]
     v.runs, v.steps = 2, 20
+    from agileflight.envs.observation import OBS_DIM
     from agileflight.envs.racing import RacingEnv
     from agileflight.rl.ppo import PPO
 
-    ppo = PPO(RacingEnv.obs_dim, RacingEnv.act_dim, cfg.ppo)
+    ppo = PPO(OBS_DIM, RacingEnv.act_dim, cfg.ppo)
     torch.manual_seed(3)
     before = torch.get_rng_state()
     out = v(ppo, cfg.env, 0)
@@ -59,13 +60,14 @@ def test_validation_does_not_touch_the_training_random_state():
 
 
 def test_validation_on_named_tracks_logs_each_track():
+    from agileflight.envs.observation import OBS_DIM
     from agileflight.envs.racing import RacingEnv
     from agileflight.rl.ppo import PPO
     from agileflight.tracks.library import load_library_track
 
     cfg = _cfg()
     v = Validator.on_tracks([load_library_track("oval"), load_library_track("kidney")], runs=2, steps=20)
-    out = v(PPO(RacingEnv.obs_dim, RacingEnv.act_dim, cfg.ppo), cfg.env, 0)
+    out = v(PPO(OBS_DIM, RacingEnv.act_dim, cfg.ppo), cfg.env, 0)
     assert {"val_track_oval_success", "val_track_kidney_success"} <= set(out)
     assert out["val_score"] == out["val_in_s_pw"] and out["val_oof_s_pw"] == 0.0
 

@@ -229,3 +229,10 @@ def test_a_resumed_distillation_continues_the_student_the_slots_and_the_counters
     assert len(again.replay) == 0  # the dataset refills after a resume
     again.train()
     assert again.env_steps == 80 and again.iteration == 2
+
+
+def test_a_teacher_that_observes_other_gates_than_the_student_env_is_refused(tmp_path):
+    cfg = tiny_distillation(tmp_path)
+    cfg.env = EnvConfig(observation="vision", gates_observed=3)
+    with pytest.raises(ValueError, match="env.gates_observed is 2, this run's env.gates_observed is 3"):
+        Distiller(cfg, runs_dir=tmp_path, quiet=True)

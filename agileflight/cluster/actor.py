@@ -52,6 +52,7 @@ import torch
 
 from agileflight.cluster.run_config import ClusterRunConfig
 from agileflight.config import ConfigError
+from agileflight.envs.observation import obs_dim
 from agileflight.envs.racing import RacingEnv, initial_action
 from agileflight.eval.evaluate import make_ppo
 from agileflight.rl.ppo import Rollout
@@ -132,7 +133,7 @@ class ActorCore:
         finished episodes): per slot-step the observation, action, log-prob, reward and done
         flags, an LSTM's start flag, a CNN's H x W image; per slot the last observation and an
         LSTM's (h, c)."""
-        T, N, D, A = self.cfg.rollout_steps, self.num_slots, RacingEnv.obs_dim, RacingEnv.act_dim
+        T, N, D, A = self.cfg.rollout_steps, self.num_slots, obs_dim(self.cfg.env.gates_observed), RacingEnv.act_dim
         per_step = 4 * (D + A + 2) + 2
         per_slot = 4 * D + 16
         if self.ppo.recurrent:

@@ -97,7 +97,7 @@ class Limits:
     """What a receiver accepts. Shapes beyond these are rejected, not truncated."""
 
     max_bytes: int = 512 * 1024 * 1024  # whole message, checked before unpacking
-    obs_dim: int = 40
+    obs_dim: int = 40  # the paper's observation (env.gates_observed: 2)
     act_dim: int = 4
     steps: int | None = None  # the run's rollout_steps (None: any)
     max_abs: float = 1e6  # |x| above this in a rollout's floats is absurd
@@ -109,11 +109,13 @@ class Limits:
 
 def run_limits(cfg, max_bytes: int | None = None) -> Limits:
     """What the services of a run (a ClusterRunConfig) accept: its message size, rollout
-    length and gates, and the optional rollout fields its actor needs."""
+    length, observation size and gates, and the optional rollout fields its actor needs."""
+    from agileflight.envs.observation import obs_dim  # torch: only the processes that run a policy call this
+
     net = cfg.ppo.network
     cam = cfg.env.image.camera
     return Limits(max_bytes=cfg.cluster.max_message_bytes if max_bytes is None else max_bytes,
-                  steps=cfg.rollout_steps, max_gates=cfg.env.max_gates,
+                  steps=cfg.rollout_steps, max_gates=cfg.env.max_gates, obs_dim=obs_dim(cfg.env.gates_observed),
                   hidden=net.lstm_hidden if net.actor == "lstm" else 0,
                   image=(cam.height, cam.width) if net.actor == "cnn" else None)
 

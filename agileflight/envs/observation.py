@@ -5,7 +5,11 @@ frame "world" (the paper's): [R_WB first two columns (6), v (3), omega (3), prev
  the one after (12)]. Velocities and vectors are in the world frame, omega in the body frame.
 frame "body": the same values seen from the drone, [world up (3), the next gate's pass
  direction (3), v, omega, previous action, the 24 corner vectors], every vector in the body
- frame. Flight is the same whichever way a track is turned about the vertical; in the world
+ frame.
+gates (2: the paper's): how many gates ahead are observed. Each one past the second adds its
+ 12 corner-to-corner vectors from the gate before it, so that a policy can set up the line
+ through the gate after next (a slalom's third gate) before it reaches the next one; the
+ observation then has 16 + 12 * gates values (obs_dim). Flight is the same whichever way a track is turned about the vertical; in the world
  frame the policy has to learn that for every heading, in the body frame a layout looks the
  same whichever way it is turned (gravity, the one direction that matters, is observed).
 Corners are always ordered top-left, top-right, bottom-right, bottom-left as seen when
@@ -22,12 +26,18 @@ import torch
 from agileflight.sim.dynamics import rotation_matrix
 from agileflight.sim.gates import Gates
 
-OBS_DIM = 40
+GATES = 2  # gates observed ahead in the paper's observation
+OBS_DIM = 40  # its size: obs_dim(GATES)
 # The vision actor's state channels are the observation's first values, [R_WB columns, v, omega]:
 # the paper's [R~, v, w] beside the image embedding (section "Policy Learning: From State to Vision")
 PROPRIO_DIM = 12
 ACTION_DIM = 4  # the previous action follows them in the observation
 FRAMES = ("world", "body")
+
+
+def obs_dim(gates: int = GATES) -> int:
+    """Values of the state observation that observes `gates` gates ahead."""
+    return PROPRIO_DIM + ACTION_DIM + 12 * gates
 
 
 def gate_corners(gates: Gates) -> torch.Tensor:
@@ -53,26 +63,23 @@ def state_observation(
     gate_count: torch.Tensor,
     frame: str = "world",
     distance_cap: float = 0.0,
+    gates: int = GATES,
 ) -> torch.Tensor:
     n = pos.shape[0]
     rows = torch.arange(n, device=pos.device)
-    after = (next_gate + 1) % gate_count
-    c1 = corners[rows, next_gate]  # [N, 4, 3]
-    c2 = corners[rows, after]
-    if distance_cap > 0:  # the gate after is capped from the next gate where it is, not where it is observed
-        after_next = _capped(c2 - c1, distance_cap)
-        c1 = pos[:, None, :] + _capped(c1 - pos[:, None, :], distance_cap)
-        c2 = c1 + after_next
+    seen = [corners[rows, (next_gate + i) % gate_count] for i in range(gates)]  # each [N, 4, 3]
+    # vectors: the next gate's corners from the drone, then each gate's from the one before it
+    rel = [seen[0] - pos[:, None, :]] + [b - a for a, b in zip(seen, seen[1:])]
+    if distance_cap > 0:  # each gate is capped from the one before where it is, not where it is observed
+        rel = [_capped(r, distance_cap) for r in rel]
     if frame == "body":
-        return _body_observation(quat, vel, omega, prev_action, pos, c1, c2)
+        return _body_observation(quat, vel, omega, prev_action, rel)
     w, x, y, z = quat.unbind(-1)
     # first two columns of R_WB
     rot = torch.stack(
         [1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y),
          2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], -1)
-    return torch.cat(
-        [rot, vel, omega, prev_action, (c1 - pos[:, None, :]).reshape(n, 12), (c2 - c1).reshape(n, 12)], -1
-    )
+    return torch.cat([rot, vel, omega, prev_action] + [r.reshape(n, 12) for r in rel], -1)
 
 
 def _capped(rel: torch.Tensor, cap: float) -> torch.Tensor:
@@ -83,13 +90,14 @@ def _capped(rel: torch.Tensor, cap: float) -> torch.Tensor:
     return rel - shrink * centre
 
 
-def _body_observation(quat, vel, omega, prev_action, pos, c1, c2) -> torch.Tensor:
-    n = pos.shape[0]
+def _body_observation(quat, vel, omega, prev_action, rel) -> torch.Tensor:
+    n = vel.shape[0]
     rot = rotation_matrix(quat)  # R_WB
+    c1 = rel[0]  # the next gate's corners from the drone: differences keep its shape
     # the pass direction is left x up of the opening: (top-left - top-right) x (top-left - bottom-left)
     axis = torch.linalg.cross(c1[:, 0] - c1[:, 1], c1[:, 0] - c1[:, 3])
     axis = axis / axis.norm(dim=-1, keepdim=True)
-    world = torch.cat([vel[:, None, :], axis[:, None, :], c1 - pos[:, None, :], c2 - c1], 1)  # [N, 10, 3]
+    world = torch.cat([vel[:, None, :], axis[:, None, :]] + list(rel), 1)  # [N, 2 + 4 * gates, 3]
     body = world @ rot  # each row v^T R_WB = (R_WB^T v)^T: the vector in the body frame
     up = rot[:, 2, :]  # R_WB^T e_z: the third row of R_WB
-    return torch.cat([up, body[:, 1], body[:, 0], omega, prev_action, body[:, 2:].reshape(n, 24)], -1)
+    return torch.cat([up, body[:, 1], body[:, 0], omega, prev_action, body[:, 2:].reshape(n, -1)], -1)

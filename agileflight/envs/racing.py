@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from agileflight.config import require
-from agileflight.envs.observation import FRAMES, OBS_DIM, gate_corners, state_observation
+from agileflight.envs.observation import FRAMES, GATES, gate_corners, obs_dim, state_observation
 from agileflight.envs.reward import TERMS, RewardConfig, StepOutcome, reward_terms
 from agileflight.envs.vision_reward import view_quality, vision_reward_terms
 from agileflight.render.camera import in_view
@@ -67,6 +67,9 @@ class EnvConfig:
     # a gate farther than this [m] is observed at this distance in its direction, its shape kept
     # (0: off, the paper's); layouts larger than the training arena stay inside what was seen
     gate_distance_cap: float = 0.0
+    # gates observed ahead (2: the paper's); each further one adds its 12 corner vectors from
+    # the gate before it (envs/observation.py)
+    gates_observed: int = GATES
     # the onboard image (camera, gates drawn, grey levels); its camera's tilt is also the
     # optical axis of the VB reward's view factor, whichever the observation
     image: GateImageConfig = field(default_factory=GateImageConfig)
@@ -80,6 +83,7 @@ class EnvConfig:
         require(self.observation_frame == "world" or self.observation == "state", "observation_frame",
                 "body is for the state observation (the vision actor reads the world-frame [R~, v, w])")
         require(self.gate_distance_cap >= 0.0, "gate_distance_cap", f"must be >= 0 (0: off), got {self.gate_distance_cap}")
+        require(self.gates_observed >= 1, "gates_observed", f"must be at least 1, got {self.gates_observed}")
         require(self.max_steps > 0, "max_steps", f"must be positive, got {self.max_steps}")
         require(all(j >= 0 for j in self.start_jitter), "start_jitter", "must be >= 0")
         require(0.0 <= self.random_start_gate <= 1.0, "random_start_gate", "must be in [0, 1]")
@@ -94,11 +98,11 @@ class EnvConfig:
 
 
 class RacingEnv:
-    obs_dim = OBS_DIM
     act_dim = 4
 
     def __init__(self, cfg: EnvConfig, tracks: list[Track], device: str | torch.device = "cpu", seed: int = 0):
         self.cfg = cfg
+        self.obs_dim = obs_dim(cfg.gates_observed)
         self.num = len(tracks)
         self.device = torch.device(device)
         self.sim = Simulator(cfg.sim, self.num, self.device, seed=seed)
@@ -252,7 +256,8 @@ class RacingEnv:
     def _observe(self) -> torch.Tensor:
         s = self.sim.state
         return state_observation(s.quat, s.vel, s.omega, self.action, s.pos, self.corners, self.next_gate,
-                                 self.gates.count, self.cfg.observation_frame, self.cfg.gate_distance_cap)
+                                 self.gates.count, self.cfg.observation_frame, self.cfg.gate_distance_cap,
+                                 self.cfg.gates_observed)
 
     def _render(self) -> None:
         """The onboard image of every slot as it is now (observation: vision only)."""

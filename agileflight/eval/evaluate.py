@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from agileflight.config import from_dict
-from agileflight.envs.observation import ACTION_DIM, PROPRIO_DIM
+from agileflight.envs.observation import ACTION_DIM, PROPRIO_DIM, obs_dim
 from agileflight.envs.racing import CRASH_NAMES, EnvConfig, RacingEnv
 from agileflight.eval.metrics import RunResult, overall, track_summary
 from agileflight.rl.checkpoint import load_checkpoint
@@ -42,7 +42,7 @@ def make_ppo(ppo_cfg: PPOConfig, env_cfg: EnvConfig, device="cpu", init_action: 
     action after them with network.cnn_previous_action."""
     cam = env_cfg.image.camera
     state_dim = PROPRIO_DIM + (ACTION_DIM if ppo_cfg.network.cnn_previous_action else 0)
-    return PPO(RacingEnv.obs_dim, RacingEnv.act_dim, ppo_cfg, device, init_action,
+    return PPO(obs_dim(env_cfg.gates_observed), RacingEnv.act_dim, ppo_cfg, device, init_action,
                image_shape=(cam.height, cam.width), actor_state_dim=state_dim)
 
 

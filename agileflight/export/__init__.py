@@ -2,5 +2,5 @@
 
 `policy.py` folds normalization, the actor's mean and the env's clamp into one module;
 `formats.py` writes it as TorchScript or ONNX and loads it back; `layout.py` describes the
-40 inputs and 4 outputs for whoever feeds it.
+inputs (40 for the paper's observation) and 4 outputs for whoever feeds it.
 """

@@ -2,8 +2,9 @@
 
 ONNX goes through torch's torch.export-based exporter (the default since torch 2.9; the
 TorchScript-based one is deprecated), which needs the `onnx` and `onnxscript` packages:
-`pip install agileflight[export]`. The graph has one input `obs` [batch, 40] float32 and
-one output `action` [batch, 4]; ONNX Runtime itself rejects any other shape or dtype.
+`pip install agileflight[export]`. The graph has one input `obs` [batch, obs_dim] float32 (40
+values for the paper's observation) and one output `action` [batch, 4]; ONNX Runtime itself
+rejects any other shape or dtype.
 """
 from __future__ import annotations
 

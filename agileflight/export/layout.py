@@ -23,9 +23,9 @@ def _entry(name: str, unit: str, frame: str, meaning: str, lo: float | None = No
             "range": None if lo is None else [lo, hi]}
 
 
-def observation_entries(frame: str = "world") -> list[dict]:
-    """The 40 inputs in order (env.observation_frame: world or body); `range` is a hard bound
-    where one exists, else null."""
+def observation_entries(frame: str = "world", gates: int = 2) -> list[dict]:
+    """The 16 + 12 * gates inputs in order (env.observation_frame: world or body;
+    env.gates_observed); `range` is a hard bound where one exists, else null."""
     out = []
     if frame == "world":
         for col, axis in ((0, "x"), (1, "y")):
@@ -45,10 +45,15 @@ def observation_entries(frame: str = "world") -> list[dict]:
     for c in CORNERS:
         out += [_entry(f"next_gate_{c}_minus_drone_{a}", "m", frame,
                        f"{c} corner of the next gate's opening minus the drone position, {a}") for a in AXES]
-    for c in CORNERS:
-        out += [_entry(f"gate_after_{c}_minus_next_gate_{c}_{a}", "m", frame,
-                       f"{c} corner of the gate after the next minus the same corner of the next gate, {a}")
-                for a in AXES]
+    before = "next_gate"
+    for k in range(1, gates):
+        gate = "gate_after" if k == 1 else f"gate_{k}_after"
+        words = "the gate after the next" if k == 1 else f"the gate {k} after the next"
+        for c in CORNERS:
+            out += [_entry(f"{gate}_{c}_minus_{before}_{c}_{a}", "m", frame,
+                           f"{c} corner of {words} minus the same corner of the gate before it, {a}")
+                    for a in AXES]
+        before = gate
     return out
 
 
@@ -67,7 +72,7 @@ def action_entries(env_cfg: EnvConfig) -> list[dict]:
 
 
 def layout(env_cfg: EnvConfig, norm: RunningNorm, source: str, env_steps: int, fmt: str) -> dict:
-    entries = observation_entries(env_cfg.observation_frame)
+    entries = observation_entries(env_cfg.observation_frame, env_cfg.gates_observed)
     std = torch.sqrt(norm.var + norm.eps).tolist()
     for e, m, s in zip(entries, norm.mean.tolist(), std):
         # what the folded normalization does with the raw value: (x - mean) / std, clipped to +-clip

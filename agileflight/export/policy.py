@@ -1,4 +1,6 @@
-"""The deterministic policy as one module: raw 40-value observation -> action in [-1, 1]^4.
+"""The deterministic policy as one module: raw state observation -> action in [-1, 1]^4.
+
+The observation has 40 values (16 + 12 per gate observed: env.gates_observed, 2 by default).
 
 It does exactly what evaluation does with a checkpoint: `RunningNorm` (subtract the mean,
 divide by sqrt(var + eps), clip to +-clip), the actor MLP's output (the Gaussian's mean),
@@ -11,12 +13,11 @@ import copy
 import torch
 from torch import nn
 
-from agileflight.envs.racing import RacingEnv
 from agileflight.rl.ppo import PPO
 
 
 class DeployedPolicy(nn.Module):
-    """obs [batch, 40] float32 -> action [batch, 4] in [-1, 1]; a wrong shape is a ValueError."""
+    """obs [batch, obs_dim] float32 -> action [batch, 4] in [-1, 1]; a wrong shape is a ValueError."""
 
     def __init__(self, net: nn.Sequential, mean: torch.Tensor, std: torch.Tensor, clip: float) -> None:
         super().__init__()
@@ -30,14 +31,12 @@ class DeployedPolicy(nn.Module):
     @classmethod
     def from_ppo(cls, ppo: PPO) -> "DeployedPolicy":
         if ppo.vision:
-            raise ValueError("export takes the state policy (40 observation values): a CNN actor also needs its images")
+            raise ValueError("export takes the state policy (the state observation only): a CNN actor also needs its images")
         if ppo.recurrent:
             raise ValueError("export takes a feed-forward policy: an LSTM actor also needs its recurrent state")
         norm = ppo.norm
         std = torch.sqrt(norm.var.cpu() + norm.eps)
         module = cls(copy.deepcopy(ppo.actor.net).cpu(), norm.mean.cpu(), std, norm.clip)
-        if module.obs_dim != RacingEnv.obs_dim:
-            raise ValueError(f"policy expects {module.obs_dim} observation values, the env gives {RacingEnv.obs_dim}")
         return module.eval()
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:

@@ -41,6 +41,10 @@ class Distiller:
         teacher = load_policy(cfg.teacher, cfg.device)
         if teacher.ppo.vision or teacher.ppo.recurrent:
             raise ValueError(f"teacher {cfg.teacher}: must be a feed-forward state policy (network.actor: mlp)")
+        for field in ("gates_observed", "observation_frame"):  # the teacher reads the student's env's state
+            if getattr(teacher.env_cfg, field) != getattr(cfg.env, field):
+                raise ValueError(f"teacher {cfg.teacher}: env.{field} is {getattr(teacher.env_cfg, field)!r}, "
+                                 f"this run's env.{field} is {getattr(cfg.env, field)!r}: they must agree")
         self.teacher = teacher.ppo
         (self.dir / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
 
