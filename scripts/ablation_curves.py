@@ -4,7 +4,7 @@
   (Kalman, Spearman, random, never), in-family and out-of-family, one line per seed.
 - docs/ablations/frame_curves.png: the same for the main row in the world frame and in the body frame.
 - docs/ablations/forgetting.png: the forgetting run's success on each core track over
-  env-steps, the track being trained at the time shaded.
+  env-steps, the track being trained at the time shaded, one line style per seed.
 
 The records are first copied to docs/ablations/curves/<run>.json (committed), so the figures
 can be redrawn without the runs; a run folder present under --runs-dir refreshes its JSON.
@@ -50,7 +50,7 @@ def refresh(runs_dir: Path, curves: Path = CURVES) -> list[Path]:
     wrote = []
     for d in sorted(runs_dir.glob("*")):
         seedless = d.name.rsplit("_s", 1)[0]
-        if (seedless in names or d.name == FORGETTING) and (d / "metrics.jsonl").is_file():
+        if (seedless in names or FORGETTING in (d.name, seedless)) and (d / "metrics.jsonl").is_file():
             curve = extract(d)
             if curve["env_steps"]:
                 path = curves / f"{d.name}.json"
@@ -97,28 +97,43 @@ def plot_rows(rows, title: str, out: Path, curves: Path = CURVES) -> Path | None
     return out
 
 
+def forgetting_seeds(curves: Path = CURVES) -> list[tuple[int, dict]]:
+    """The forgetting run's curves by seed: forgetting.json is `agileflight train
+    configs/experiments/forgetting.yaml` (its config's seed 0), forgetting_s<k>.json is
+    `agileflight experiment run forgetting --seeds k`."""
+    found = [] if (c := _load(FORGETTING, curves)) is None else [(0, c)]
+    for p in sorted(curves.glob(f"{FORGETTING}_s*.json")):
+        if (k := p.stem.removeprefix(f"{FORGETTING}_s")).isdigit() and int(k) not in dict(found):
+            found.append((int(k), json.loads(p.read_text())))
+    return sorted((k, c) for k, c in found if c["sequence"])
+
+
 def plot_forgetting(out: Path, curves: Path = CURVES) -> Path | None:
-    c = _load(FORGETTING, curves)
-    if c is None or not c["sequence"]:
+    seeds = forgetting_seeds(curves)
+    if not seeds:
         return None
+    c = seeds[0][1]
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 4), dpi=110)
+    fig, ax = plt.subplots(figsize=(10.5, 4), dpi=110)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    x = [s / 1e6 for s in c["env_steps"]]
     step = c["sequence_steps"] / 1e6
     for i, track in enumerate(c["sequence"]):
         ax.axvspan(i * step, (i + 1) * step, color=colors[i], alpha=0.08)
-        ax.plot(x, c.get(f"val_track_{track}_success", [None] * len(x)), color=colors[i], marker=".", lw=1.2,
-                label=f"{track} (trained {i * step:.1f}-{(i + 1) * step:.1f}M)")
+    for j, (seed, run) in enumerate(seeds):
+        x = [s / 1e6 for s in run["env_steps"]]
+        for i, track in enumerate(run["sequence"]):
+            ax.plot(x, run.get(f"val_track_{track}_success", [None] * len(x)), color=colors[i], marker=".",
+                    lw=1.2, ls=("-", "--", ":", "-.")[j % 4],
+                    label=f"{track} (trained {i * step:.1f}-{(i + 1) * step:.1f}M), seed {seed}")
     ax.set_xlabel("env-steps [M]")
     ax.set_ylabel("success rate (validation runs)")
     ax.set_ylim(-0.05, 1.05)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.set_title("Catastrophic forgetting: the core tracks trained one after another", fontsize=10)
     fig.tight_layout()
     fig.savefig(out)

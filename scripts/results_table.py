@@ -441,14 +441,14 @@ ABLATION_CLAIMS = (
 def _ablation_seeds(name: str, checkpoint: str = "") -> list[dict]:
     """docs/ablations/<name>_s<seed><checkpoint>.json, one per seed: the validation-picked checkpoint
     (checkpoint "") or the final one ("_final"); for a committed model (models/<model>), its own
-    eval_testset.json and eval_testset_oof.json. Each, read by _both_sets: {set name: that set's
+    eval_testset.json and eval_testset_oof.json (its config's seed), then the further seeds of
+    docs/ablations/<model>_s<seed>.json. Each, read by _both_sets: {set name: that set's
     summary, env_steps, tracks: every track's row (core tracks are in-family)}."""
-    if name.startswith("models/"):
-        pairs = [_both_sets(ROOT / name, "eval_testset")]
-    else:
-        d = ROOT / "docs" / "ablations"
-        pairs = [_both_sets(d, p.stem) for p in sorted(d.glob(f"{name}_s*{checkpoint}.json"))
-                 if p.stem.removeprefix(f"{name}_s").removesuffix(checkpoint).isdigit()]
+    d = ROOT / "docs" / "ablations"
+    pairs = [_both_sets(ROOT / name, "eval_testset")] if name.startswith("models/") else []
+    name = name.removeprefix("models/")
+    pairs += [_both_sets(d, p.stem) for p in sorted(d.glob(f"{name}_s*{checkpoint}.json"))
+              if p.stem.removeprefix(f"{name}_s").removesuffix(checkpoint).isdigit()]
     return [{"testset": a, "testset_oof": b, "env_steps": a.get("env_steps", 0), "tracks": a["tracks"] + b["tracks"]}
             for a, b in filter(None, pairs)]
 
@@ -630,34 +630,52 @@ def ablation_figures() -> list[str]:
 
 
 def forgetting(learned: float = 0.75) -> list[str]:
-    """Per core track of the forgetting run (docs/ablations/curves/forgetting.json): when it was
-    trained, when its validation success first reached `learned`, the last time it was at or
-    above that, and its success at the end of the run."""
-    path = ROOT / "docs" / "ablations" / "curves" / "forgetting.json"
-    if not path.is_file():
+    """Per core track of the forgetting run (docs/ablations/curves/forgetting*.json, one per seed):
+    when it was trained, when its validation success first reached `learned`, the last time it was
+    at or above that, and its success at the end of the run, each seed's figure separated by /."""
+    seeds = _curves_module().forgetting_seeds()
+    if not seeds:
         return []
     from agileflight.training.config import load_train_config
 
-    c = json.loads(path.read_text())
     val = load_train_config(ROOT / "configs" / "experiments" / "forgetting.yaml").validation
-    steps, span = c["env_steps"], c["sequence_steps"]
+    c = seeds[0][1]
+    span, names = c["sequence_steps"], " / ".join(f"seed {k}" for k, _ in seeds)
     lines = ["", f"The forgetting run ({len(c['sequence'])} core tracks, {span / 1e6:.1f}·10^6 env-steps each, "
-             f"`configs/experiments/forgetting.yaml`; validation success of {val.runs} runs on each track every "
-             f"{val.every} iterations; 'learned' is a success of at least {learned:.0%}):", "",
+             f"`configs/experiments/forgetting.yaml`, {len(seeds)} seed{'s' if len(seeds) > 1 else ''}; validation "
+             f"success of {val.runs} runs on each track every {val.every} iterations; 'learned' is a success of at "
+             f"least {learned:.0%}; each cell {names}):", "",
              "| track | trained [M env-steps] | first learned | last learned | success at the end |", "|---|---|---|---|---|"]
+    ends, lost = [], []
     for i, track in enumerate(c["sequence"]):
-        v = c[f"val_track_{track}_success"]
-        hits = [s for s, x in zip(steps, v) if x is not None and x >= learned]
-        first = f"{hits[0] / 1e6:.1f}M" if hits else "never"
-        last = f"{hits[-1] / 1e6:.1f}M" if hits else "-"
-        lines.append(f"| {track} | {i * span / 1e6:.1f}-{(i + 1) * span / 1e6:.1f} | {first} | {last} | {v[-1]:.0%} |")
-    end = {t: sum(c[f"val_track_{t}_success"][-3:]) / 3 for t in c["sequence"]}  # the last three validations
-    lost = [t for t in c["sequence"][:-1] if end[t] < 0.5]
+        first, last, final = [], [], []
+        for _, run in seeds:
+            v = run[f"val_track_{track}_success"]
+            hits = [s for s, x in zip(run["env_steps"], v) if x is not None and x >= learned]
+            first.append(f"{hits[0] / 1e6:.1f}M" if hits else "never")
+            last.append(f"{hits[-1] / 1e6:.1f}M" if hits else "-")
+            final.append(f"{v[-1]:.0%}")
+        lines.append(f"| {track} | {i * span / 1e6:.1f}-{(i + 1) * span / 1e6:.1f} | {' / '.join(first)} | "
+                     f"{' / '.join(last)} | {' / '.join(final)} |")
+        end = [sum(run[f"val_track_{track}_success"][-3:]) / 3 for _, run in seeds]  # the last three validations
+        ends.append(f"{track} {' / '.join(f'{e:.0%}' for e in end)}")
+        if i < len(c["sequence"]) - 1 and all(e < 0.5 for e in end):
+            lost.append(track)
     lines += ["", "The paper's claim (each earlier track is lost when the next one starts and never recovered) holds "
-              f"here for {', '.join(lost) if lost else 'none'} of the {len(c['sequence']) - 1} earlier tracks "
-              "(success in the run's last three validations: "
-              + ", ".join(f"{t} {end[t]:.0%}" for t in c["sequence"]) + ")."]
+              f"here{' in every seed' if len(seeds) > 1 else ''} for {', '.join(lost) if lost else 'none'} of the "
+              f"{len(c['sequence']) - 1} earlier tracks (success in the run's last three validations: "
+              + ", ".join(ends) + ")."]
     return lines
+
+
+def _curves_module():
+    """scripts/ablation_curves.py, which reads the committed curves."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("ablation_curves", ROOT / "scripts" / "ablation_curves.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def main() -> int:

@@ -224,6 +224,8 @@ def test_ablation_curves_extract_the_validation_records_and_draw_both_figures(tm
             ("generalist_state_paper_s0", {"val_in_s_pw": 0.2, "val_oof_s_pw": 0.05, "val_score": 0.125}, ""),
             ("forgetting", {"val_track_figure8_success": 1.0, "val_track_bigs_success": 0.0, "val_in_s_pw": 0.1,
                             "val_score": 0.1}, "tasks: {sequence: [figure8, bigs], sequence_steps: 1000}\n"),
+            ("forgetting_s1", {"val_track_figure8_success": 0.5, "val_track_bigs_success": 1.0, "val_score": 0.2},
+             "tasks: {sequence: [figure8, bigs], sequence_steps: 1000}\n"),
             ("unrelated_s0", {"val_in_s_pw": 0.9, "val_score": 0.9}, "")):
         d = runs / name
         d.mkdir(parents=True)
@@ -233,11 +235,14 @@ def test_ablation_curves_extract_the_validation_records_and_draw_both_figures(tm
         (d / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
     curves = tmp_path / "curves"
     wrote = sorted(p.name for p in mod.refresh(runs, curves))
-    assert wrote == ["forgetting.json", "generalist_state_paper_s0.json"]
+    assert wrote == ["forgetting.json", "forgetting_s1.json", "generalist_state_paper_s0.json"]
     paper = json.loads((curves / "generalist_state_paper_s0.json").read_text())
     assert paper["env_steps"] == [200, 400] and paper["val_in_s_pw"] == [0.2, 0.1] and paper["sequence"] == []
     f = json.loads((curves / "forgetting.json").read_text())
     assert f["sequence"] == ["figure8", "bigs"] and f["val_track_bigs_success"] == [0.0, 0.0]
+    # the run trained from its config is seed 0, experiment runs carry theirs
+    seeds = mod.forgetting_seeds(curves)
+    assert [k for k, _ in seeds] == [0, 1] and seeds[1][1]["val_track_figure8_success"] == [0.5, 0.25]
     for plot, name in ((lambda out, c: mod.plot_rows(mod.SWITCHING, "switching", out, c), "s.png"),
                        (mod.plot_forgetting, "f.png")):
         out = plot(tmp_path / name, curves)
