@@ -52,6 +52,9 @@ def add_arguments(p) -> None:
     p.add_argument("--worker-cpu", type=fraction, metavar="FRACTION",
                    help="cap every worker at this share of one core (e.g. 0.15, 15%% of a core) with a cgroup of its "
                    "own, to emulate one small machine per worker (default: no cap; needs root)")
+    p.add_argument("--cpu-period-ms", type=float, default=100.0, metavar="MS",
+                   help="the CFS period over which --worker-cpu is accounted (default: 100, the kernel's): a capped "
+                   "worker that spent its share waits for the next period, so a shorter one stalls it less at a time")
     p.add_argument("--envs-per-worker", type=int, default=0, metavar="N",
                    help="give every worker N slots and the run W x N of them, as adding machines does (default: 0, "
                    "num_envs split over the W workers)")
@@ -204,7 +207,7 @@ def _status(endpoint: str, run: str) -> dict | None:
 def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, iterations: int, warmup: int,
                     base: Path, timeout: float, learner_threads: int = 0, worker_nice: int = 5,
                     worker_cpu: float | None = None, envs_per_worker: int = 0,
-                    learner_env: dict | None = None) -> dict:
+                    learner_env: dict | None = None, cpu_period_us: int = 100_000) -> dict:
     from agileflight.cluster.run_config import load_cluster_run_config
 
     run = f"bench_w{workers}_lag{lag}_t{learner_threads}"
@@ -232,7 +235,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
             if worker_cpu:
                 from services.cpucap import CpuCap
 
-                caps.append(CpuCap(worker_cpu))  # before the start: a cap that cannot be made starts nothing
+                caps.append(CpuCap(worker_cpu, cpu_period_us))  # before the start: a cap that cannot be made starts nothing
             start(f"worker-{i}", "services.worker", "--router", endpoint, "--run", run, "--envs", str(envs),
                   "--id", f"bench-{i}", "--nice", str(worker_nice), threads=1)
         worker_procs = procs[-workers:]
@@ -292,6 +295,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
         "num_envs": cfg.num_envs,
         "learner_threads": lt,
         "worker_cpu": worker_cpu,
+        "cpu_period_ms": cpu_period_us / 1000 if worker_cpu else None,
     }
 
 
@@ -339,9 +343,15 @@ def run(args) -> list[dict]:
         learner_env = key_values(args.learner_env)
     except ValueError as e:
         raise SystemExit(f"bench cluster: {e}") from None
+    period_us = round(args.cpu_period_ms * 1000)
     if args.worker_cpu:
-        from services.cpucap import available
+        from services.cpucap import available, check
 
+        try:
+            check(args.worker_cpu, period_us)  # CpuCap's own check, before anything starts
+        except ValueError as e:
+            raise SystemExit(f"bench cluster: --worker-cpu {args.worker_cpu:g} --cpu-period-ms {args.cpu_period_ms:g}: "
+                             f"{e}") from None
         if (why := available()) is not None:
             raise SystemExit(f"bench cluster: --worker-cpu {args.worker_cpu:g}: {why}")
     keep = Path(args.keep) if args.keep else None
@@ -355,7 +365,7 @@ def run(args) -> list[dict]:
     say(f"bench cluster: {args.config} {' '.join(shown)}: {envs} x {cfg.rollout_steps} steps, "
         f"{cfg.ppo.epochs} epochs; {args.warmup} + {args.iterations} updates, {args.repeats} repeats, {os.cpu_count()} cores, "
         f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}"
-        + (f"; each worker capped at {args.worker_cpu:g} of a core" if args.worker_cpu else "")
+        + (f"; each worker capped at {args.worker_cpu:g} of a core per {args.cpu_period_ms:g} ms" if args.worker_cpu else "")
         + (f"; learner with {' '.join(args.learner_env)}" if args.learner_env else ""))
     results: dict[tuple, list[dict]] = {}  # (mode, workers, max_policy_lag, threads) -> repeats
     from agileflight.progress import progress
@@ -380,7 +390,7 @@ def run(args) -> list[dict]:
                     for workers in args.workers:
                         r = measure_cluster(args.config, overrides, workers, lag, args.iterations, args.warmup,
                                             base / f"cluster_{rep}", args.timeout, lt, args.worker_nice,
-                                            args.worker_cpu, args.envs_per_worker, learner_env)
+                                            args.worker_cpu, args.envs_per_worker, learner_env, period_us)
                         results.setdefault(("cluster", workers, lag, lt), []).append(r)
                         say(f"  repeat {rep}: cluster {workers} worker{'s' if workers > 1 else ' '} lag {lag}, learner "
                             f"{r['learner_threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
@@ -412,6 +422,7 @@ def run(args) -> list[dict]:
             row["learner_threads"] = rs[0]["learner_threads"]
             row["learner_threads_arg"] = threads  # the --learner-threads value (0: as `make up` chooses)
             row["worker_cpu"] = rs[0]["worker_cpu"]  # the cap of each worker, cores (None: uncapped)
+            row["cpu_period_ms"] = rs[0]["cpu_period_ms"]  # the period it is accounted over
             row["learner_env"] = list(args.learner_env)
             row["lag_histogram"] = rs[-1]["lag_histogram"]
             row["dropped"] = rs[-1]["dropped"]

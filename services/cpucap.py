@@ -20,8 +20,9 @@ import os
 import time
 from pathlib import Path
 
-PERIOD_US = 100_000
+PERIOD_US = 100_000  # the kernel's default CFS period
 MIN_QUOTA_US = 1_000  # the kernel refuses shorter quotas (EINVAL)
+MIN_PERIOD_US, MAX_PERIOD_US = 1_000, 1_000_000  # and periods outside these
 ROOT = Path("/sys/fs/cgroup")
 _COUNTER = itertools.count()
 
@@ -89,17 +90,29 @@ def _parent() -> tuple[str, Path]:
     return "v1", parent if parent.is_dir() else point
 
 
-class CpuCap:
-    """A new cgroup whose processes may use `fraction` of one core together (2.0: two cores)."""
+def check(fraction: float, period_us: int = PERIOD_US) -> int:
+    """The quota in microseconds for `fraction` of a core per `period_us`, or a ValueError naming
+    the value the kernel would refuse."""
+    if not fraction > 0:  # also NaN
+        raise ValueError(f"fraction must be > 0 (a share of one core), got {fraction!r}")
+    if not (isinstance(period_us, int) and MIN_PERIOD_US <= period_us <= MAX_PERIOD_US):
+        raise ValueError(f"period_us must be an integer in [{MIN_PERIOD_US}, {MAX_PERIOD_US}] (the kernel's "
+                         f"range), got {period_us!r}")
+    quota = round(fraction * period_us)
+    if quota < MIN_QUOTA_US:
+        raise ValueError(f"fraction must be at least {MIN_QUOTA_US / period_us:g} with a period of {period_us} us "
+                         f"(the kernel's shortest quota), got {fraction!r}")
+    return quota
 
-    def __init__(self, fraction: float):
-        if not fraction > 0:  # also NaN
-            raise ValueError(f"fraction must be > 0 (a share of one core), got {fraction!r}")
-        quota = round(fraction * PERIOD_US)
-        if quota < MIN_QUOTA_US:
-            raise ValueError(f"fraction must be at least {MIN_QUOTA_US / PERIOD_US} (the kernel's shortest quota), "
-                             f"got {fraction!r}")
-        self.fraction = fraction
+
+class CpuCap:
+    """A new cgroup whose processes may use `fraction` of one core together (2.0: two cores),
+    accounted over periods of `period_us`: a group that has used its quota waits for the next
+    period, so a shorter period spreads the same share more evenly (smaller stalls, more often)."""
+
+    def __init__(self, fraction: float, period_us: int = PERIOD_US):
+        quota = check(fraction, period_us)
+        self.fraction, self.period_us = fraction, period_us
         self.version, self.parent = _parent()
         remove_stale(self.parent)
         self.path = self.parent / f"agileflight-{os.getpid()}-{next(_COUNTER)}"
@@ -110,9 +123,9 @@ class CpuCap:
         self._closed = False
         try:
             if self.version == "v2":
-                _write(self.path / "cpu.max", f"{quota} {PERIOD_US}")
+                _write(self.path / "cpu.max", f"{quota} {period_us}")
             else:
-                _write(self.path / "cpu.cfs_period_us", str(PERIOD_US))
+                _write(self.path / "cpu.cfs_period_us", str(period_us))
                 _write(self.path / "cpu.cfs_quota_us", str(quota))
                 self._real_time_budget(fraction)
         except BaseException:
@@ -188,7 +201,7 @@ class CpuCap:
         self.close()
 
     def __repr__(self) -> str:
-        return f"CpuCap({self.fraction!r}, {str(self.path)!r})"
+        return f"CpuCap({self.fraction!r}, period_us={self.period_us}, {str(self.path)!r})"
 
 
 def remove_stale(parent: Path) -> list[Path]:

@@ -63,6 +63,24 @@ def test_a_bad_fraction_is_a_value_error_naming_it(fraction):
         CpuCap(fraction)
 
 
+@pytest.mark.parametrize("fraction, period_us, bad", [(0.1, 999, "period_us"), (0.1, 1_000_001, "period_us"),
+                                                       (0.1, 5_000, "fraction"), (0.5, 10_000.0, "period_us")])
+def test_a_period_the_kernel_would_refuse_is_a_value_error_naming_it(fraction, period_us, bad):
+    with pytest.raises(ValueError, match=bad):
+        CpuCap(fraction, period_us)
+    assert cpucap.check(0.1, 10_000) == 1_000 and cpucap.check(0.25) == 25_000
+
+
+@needs_caps
+def test_the_group_gets_the_quota_and_period_asked_for():
+    with CpuCap(0.1, period_us=10_000) as cap:
+        if cap.version == "v2":
+            assert (cap.path / "cpu.max").read_text().split() == ["1000", "10000"]
+        else:
+            assert (cap.path / "cpu.cfs_quota_us").read_text().strip() == "1000"
+            assert (cap.path / "cpu.cfs_period_us").read_text().strip() == "10000"
+
+
 @needs_caps
 def test_a_capped_busy_loop_uses_about_its_share(busy):
     with CpuCap(0.2) as cap:
@@ -115,6 +133,9 @@ def test_bench_cluster_checks_its_cap_and_worker_counts():
         bench_cluster.check_workers([1, 3], 64)
     with pytest.raises(ValueError, match="0"):
         bench_cluster.check_workers([0], 64)
+    # a quota below the kernel's shortest for the period asked for stops the benchmark before it starts anything
+    with pytest.raises(SystemExit, match="--cpu-period-ms 5: fraction must be at least 0.2"):
+        bench_cluster.main(["--worker-cpu", "0.1", "--cpu-period-ms", "5", "--workers", "1", "--no-inprocess"])
 
 
 def test_bench_cluster_learner_env_items():
