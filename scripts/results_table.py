@@ -575,7 +575,9 @@ def validation_agreement() -> list[str]:
     both sets included (val_score, which picks, is the mean of the validation set's two parts)."""
     abl, runs = ROOT / "docs" / "ablations", []
     for pick in sorted(abl.glob("*_s[0-9]*.json")):
-        if not pick.stem.endswith("_final") and (abl / f"{pick.stem}_final.json").is_file():
+        # a run without validation (the specialist's) has its final checkpoint as its pick: nothing to compare
+        if (not pick.stem.endswith("_final") and (abl / f"{pick.stem}_final.json").is_file()
+                and not json.loads(pick.read_text())["checkpoint"].endswith("latest.pt")):
             runs.append((f"`{pick.stem}`", abl, pick.stem, f"{pick.stem}_final"))
     for d in sorted((ROOT / "docs").glob("ablation_*")):
         if (d / "eval_best_val_testset.json").is_file() and (d / "eval_final_testset.json").is_file():

@@ -258,12 +258,14 @@ def _s_pw_of_both(path: Path) -> tuple[float, float]:
 
 
 def test_validation_agreement_table(results_md):
-    """Every run with a validation pick and a final checkpoint on both test sets is a row, and its
-    'pick better' verdicts follow from the two JSONs; the count in the text below is theirs."""
+    """Every run with a validation pick and a final checkpoint on both test sets is a row (a run
+    without validation, whose pick is its final checkpoint, is not), and its 'pick better'
+    verdicts follow from the two JSONs; the count in the text below is theirs."""
     rows = table_with(results_md, "run", "pick at [M env-steps]", "pick better: in-family, out-of-family, mean")
     abl = ROOT / "docs" / "ablations"
     expected = {f"`{p.stem}`": (p, abl / f"{p.stem}_final.json") for p in abl.glob("*_s[0-9]*.json")
-                if not p.stem.endswith("_final") and (abl / f"{p.stem}_final.json").is_file()}
+                if not p.stem.endswith("_final") and (abl / f"{p.stem}_final.json").is_file()
+                and json.loads(p.read_text())["checkpoint"].endswith("best_val.pt")}
     for d in (ROOT / "docs").glob("ablation_*"):
         if (d / "eval_best_val_testset.json").is_file() and (d / "eval_final_testset.json").is_file():
             expected[f"`docs/{d.name}/`"] = (d / "eval_best_val_testset.json", d / "eval_final_testset.json")
