@@ -3,6 +3,11 @@ run's mix (with the run's generator overrides), drawn from the training stream a
 beyond any a run draws, flown as `agileflight eval` flies a test set; success and S_pw per kind.
 
     python scripts/own_distribution.py CHECKPOINT [--count 10] [--seed 700000] [--runs 10] [--json OUT]
+        [--save-tracks DIR]
+
+--save-tracks writes every track flown as DIR/<name>.yaml, so that one the policy fails can be
+trained on alone (`agileflight train configs/experiments/st_splits.yaml 'tasks.tracks=[DIR/NAME.yaml]'
+run=st_NAME`): a specialist that flies it says the track is flyable.
 
 A policy that fails the kinds it trained on as often as the out-of-family ones has a learning
 problem there, not only a distribution one. A 5e7 run draws about 4,000 tracks (task ids from
@@ -20,6 +25,7 @@ from agileflight.eval.evaluate import evaluate, load_policy
 from agileflight.eval.metrics import overall
 from agileflight.rl.checkpoint import load_checkpoint
 from agileflight.tracks.generate import make_generator
+from agileflight.tracks.io import save_track
 from agileflight.tracks.testset import TestSet, build_oof_testset, build_testset
 
 
@@ -54,12 +60,18 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=1000, help="control steps per run (default: 1000, as eval)")
     ap.add_argument("--eval-seed", type=int, default=0, help="seed of the runs' start jitter (default: 0)")
     ap.add_argument("--json", help="write the result here")
+    ap.add_argument("--save-tracks", metavar="DIR", help="write every track flown as DIR/<name>.yaml")
     args = ap.parse_args()
     torch.set_num_threads(1)
     tasks = load_checkpoint(args.checkpoint, "cpu")["config"]["tasks"]
     by_kind = own_tracks(tasks, args.count, args.seed)
     policy = load_policy(args.checkpoint)
     tracks = [t for ts in by_kind.values() for t in ts]
+    if args.save_tracks:
+        for t in tracks:
+            save_track(t, Path(args.save_tracks) / f"{t.name}.yaml",
+                       header=f"training stream of {args.checkpoint}'s mix: scripts/own_distribution.py --seed {args.seed}")
+        print(f"wrote {len(tracks)} tracks to {args.save_tracks}/")
     result = evaluate(policy, tracks, runs=args.runs, steps=args.steps, seed=args.eval_seed)
     kinds, start = {}, 0
     for kind, ts in by_kind.items():

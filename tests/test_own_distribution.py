@@ -38,8 +38,18 @@ def test_the_script_writes_each_kinds_figures(tmp_path):
     out = tmp_path / "own.json"
     ckpt = ROOT / "models" / "generalist_state_body_broad" / "model.pt"
     subprocess.run([sys.executable, str(ROOT / "scripts" / "own_distribution.py"), str(ckpt), "--count", "2",
-                    "--runs", "2", "--steps", "60", "--json", str(out)], check=True, timeout=300, cwd=ROOT)
+                    "--runs", "2", "--steps", "60", "--json", str(out), "--save-tracks", str(tmp_path / "tracks")],
+                   check=True, timeout=300, cwd=ROOT)
     r = json.loads(out.read_text())
+    # the saved tracks are the ones flown, and load back as they were drawn
+    from agileflight.rl.checkpoint import load_checkpoint
+    from agileflight.tracks.io import load_track
+
+    saved = {p.stem: load_track(p) for p in (tmp_path / "tracks").glob("*.yaml")}
+    assert sorted(saved) == sorted(t["name"] for t in r["tracks"])
+    drawn = od.own_tracks(load_checkpoint(ckpt)["config"]["tasks"], 2, 700_000)
+    for t in (t for ts in drawn.values() for t in ts):
+        assert np.allclose(saved[t.name].positions, t.positions)
     assert set(r["kinds"]) == set(r["mix"]) == {"spline", "spline_wide", "elements", "elements_wide", "elements_loops"}
     assert len(r["tracks"]) == 10 and all(t["runs"] == 2 for t in r["tracks"])
     for kind, k in r["kinds"].items():
