@@ -438,6 +438,9 @@ ABLATION_CLAIMS = (
 )
 
 
+SPREAD = "within the seeds' spread"  # a difference no larger than the seeds' own half-range
+
+
 def _ablation_seeds(name: str, checkpoint: str = "") -> list[dict]:
     """docs/ablations/<name>_s<seed><checkpoint>.json, one per seed: the validation-picked checkpoint
     (checkpoint "") or the final one ("_final"); for a committed model (models/<model>), its own
@@ -480,9 +483,11 @@ def ablations() -> list[str]:
         steps = sum(x["env_steps"] for x in seeds) / len(seeds)
         lines.append(f"| {label} | `{name}` | {len(seeds)} | {steps:.3g} | " + " | ".join(cells) + f" | {paper} |")
     lines += ["", "| the paper's direction | here (in-family S_pw, mean over seeds) | holds |", "|---|---|---|"]
+    verdicts = []
     for a, b, sign, text in ABLATION_CLAIMS:
         if a not in spw or b not in spw:
             lines.append(f"| {text} | not run yet | - |")
+            verdicts.append("not run yet")
             continue
         ma, mb = (sum(spw[x]) / len(spw[x]) for x in (a, b))
         # a difference inside the seeds' spread is no evidence either way, nor is one seed
@@ -490,10 +495,16 @@ def ablations() -> list[str]:
         if min(len(spw[a]), len(spw[b])) < 2:
             verdict = "not yet: one seed"
         elif abs(ma - mb) <= spread:
-            verdict = "within the seeds' spread"
+            verdict = SPREAD
         else:
             verdict = "yes" if (ma - mb) * sign > 0 else "no"
         lines.append(f"| {text} | {ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %) | {verdict} |")
+        verdicts.append(verdict)
+    pending = len(verdicts) - sum(verdicts.count(v) for v in ("yes", "no", SPREAD))
+    held = verdicts.count("yes")
+    lines += ["", f"Of the paper's {len(verdicts)} directions, {held} hold{'s' if held == 1 else ''} here, "
+              f"{verdicts.count('no')} are reversed beyond the seeds' spread and {verdicts.count(SPREAD)} are {SPREAD} (no evidence either "
+              "way at this budget and number of seeds)" + (f"; {pending} have not run or have one seed." if pending else ".")]
     if eap := eap_laps():
         lines += ["", eap]
     for other, title, main_is, other_is in SETTINGS:

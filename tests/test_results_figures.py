@@ -279,3 +279,33 @@ def test_validation_agreement_table(results_md):
         wins = [w + v for w, v in zip(wins, verdict)]
     assert (f"Over {len(rows)} runs the validation pick is the better of the two on the in-family set in {wins[0]}, "
             f"on the out-of-family set in {wins[1]}, on the mean of both in {wins[2]}.") in results_md
+
+
+def test_the_ablation_summary_counts_the_verdicts_of_the_claims_table(results_md):
+    """The sentence under the paper's directions counts that table's verdicts; each verdict
+    follows from the two rows' in-family S_pw in the ablation table (mean and half-range)."""
+    rows = table_with(results_md, "the paper's direction", "holds")
+    verdicts = [r["holds"] for r in rows]
+    spread = "within the seeds' spread"
+    pending = len(verdicts) - sum(verdicts.count(v) for v in ("yes", "no", spread))
+    held = verdicts.count("yes")
+    assert (f"Of the paper's {len(rows)} directions, {held} hold{'s' if held == 1 else ''} here, "
+            f"{verdicts.count('no')} are reversed beyond the seeds' spread and {verdicts.count(spread)} are "
+            f"{spread}") in results_md
+    assert (f"; {pending} have not run or have one seed." in results_md) == (pending > 0)
+    ablation = {r["experiment"].strip("`"): r for r in table_with(results_md, "row", "experiment", "seeds", "paper")}
+
+    def mean_half(cell: str) -> tuple[float, float]:
+        m, _, h = cell.partition(" ± ")
+        return float(m), float(h or 0)
+
+    for row in rows:
+        a, b = row["here (in-family S_pw, mean over seeds)"].split(" (")[0].split(" against ")
+        if row["holds"] in ("yes", "no", spread):
+            (ra,) = [r for r in ablation.values() if mean_half(r["in-family S_pw"])[0] == float(a)]
+            (rb,) = [r for r in ablation.values() if mean_half(r["in-family S_pw"])[0] == float(b)]
+            assert int(ra["seeds"]) >= 2 and int(rb["seeds"]) >= 2, row
+            half = max(mean_half(ra["in-family S_pw"])[1], mean_half(rb["in-family S_pw"])[1])
+            # the table's figures are rounded to 4 decimals: leave that much slack at the border
+            if abs(abs(float(a) - float(b)) - half) > 2e-4:
+                assert (row["holds"] == spread) == (abs(float(a) - float(b)) < half), row
