@@ -375,6 +375,63 @@ def crash_sites() -> list[str]:
             "turn onto a gate within a few metres of it, not at gates the policy cannot find."]
 
 
+# docs/own_distribution/<stem>.json: the label of each checkpoint flown, in the table's order
+OWN_DISTRIBUTION = (("body_broad_0020M", "`generalist_state_body_broad.yaml` seed 0, step_0020M.pt"),
+                    ("body_broad_0050M", "`generalist_state_body_broad.yaml` seed 0, step_0050M.pt"),
+                    ("body_broad_0120M", "`generalist_state_body_broad.yaml` seed 0, step_0120M.pt"),
+                    ("body_broad_cap_final", "`generalist_state_body_broad_cap.yaml`, final"),
+                    ("body_broad_dives_final", "`generalist_state_body_broad_dives.yaml`, final"),
+                    ("body_broad_clearance_final", "`generalist_state_body_broad_clearance.yaml`, final"))
+
+
+def own_distribution() -> list[str]:
+    """How the broad-mix checkpoints fly fresh tracks of their own training mix (docs/own_distribution/,
+    written by scripts/own_distribution.py): success per generator kind, and how many tracks each
+    checkpoint fails that another one flies."""
+    d = ROOT / "docs" / "own_distribution"
+    found = [(label, json.loads((d / f"{stem}.json").read_text()), stem) for stem, label in OWN_DISTRIBUTION
+             if (d / f"{stem}.json").is_file()]
+    if not found:
+        return []
+    kinds = list(found[0][1]["kinds"])
+    r0 = found[0][1]
+    lines = ["", "## How the broad mix flies its own training distribution", "",
+             f"Fresh tracks of every kind of the run's own training mix, with its generator overrides: {r0['count']} "
+             f"per kind from the training stream at seeds {r0['seed']}-{r0['seed'] + r0['count'] - 1} (a 5·10^7 run "
+             f"draws about 4,000 from seed 0 on; no test track), {r0['runs']} runs each, start jitter seed "
+             f"{r0['eval_seed']} (`python scripts/own_distribution.py CKPT --json docs/own_distribution/<name>.json`). "
+             "The dives run's element kinds have their split-S pairs lower, so its element tracks are not the others'. "
+             "Success per kind:", "",
+             "| checkpoint | env-steps | " + " | ".join(kinds) + " | all | S_pw |", "|---" * (len(kinds) + 4) + "|"]
+    for label, r, _ in found:
+        lines.append(f"| {label} | {r['env_steps']:.3g} | " + " | ".join(f"{r['kinds'][k]['success_rate']:.0%}"
+                                                                       for k in kinds)
+                     + f" | {r['success_rate']:.1%} | {r['s_pw']:.4f} |")
+    same = [(label, r) for label, r, stem in found if "dives" not in stem]  # the same tracks
+    per_track: dict[str, list[float]] = {}
+    for _, r in same:
+        for t in r["tracks"]:
+            per_track.setdefault(t["name"], []).append(t["success_rate"])
+    never = sorted(n for n, v in per_track.items() if max(v) == 0)
+    flips = sorted(n for n, v in per_track.items() if max(v) >= 0.5 and min(v) == 0)
+    binary = sum(x in (0.0, 1.0) for v in per_track.values() for x in v) / sum(len(v) for v in per_track.values())
+    spline = [r["kinds"][k]["success_rate"] for _, r in same for k in kinds if k.startswith("spline")]
+    element = [r["kinds"][k]["success_rate"] for _, r in same for k in kinds if k.startswith("elements")]
+    lines += ["", f"The policies fail the kinds they train on: across the {len(same)} checkpoints that flew the same "
+              f"tracks, the spline kinds succeed in {min(spline):.0%}-{max(spline):.0%} of the runs and the racing "
+              f"element kinds in {min(element):.0%}-{max(element):.0%}. A track is flown in all runs or in none "
+              f"({binary:.0%} of the track-and-checkpoint pairs), and which tracks fail changes from checkpoint to "
+              f"checkpoint: {len(flips)} of the {len(per_track)} tracks are flown in at least half the runs by one "
+              f"checkpoint and in none by another ({', '.join(flips)}); {len(never)} are flown by none "
+              f"({', '.join(never) if never else '-'}). More env-steps of one run do not close it (2·10^7, 5·10^7 and "
+              "1.2·10^8 above). Most failed tracks are flyable by this policy class, since some checkpoint flies them; "
+              "whether the failures of one checkpoint are the noise of its last updates is what averaging late "
+              "snapshots (`python scripts/average_checkpoints.py`) would show, and whether the four tracks no "
+              "checkpoint flies are flyable at all, a specialist trained on each (`--save-tracks`); neither has "
+              "been run yet."]
+    return lines
+
+
 def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     """Per core track: the generalist zero-shot, fine-tuned and the specialist (each on that
     track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
@@ -785,6 +842,7 @@ def main() -> int:
                         "as 0.25 m against frames in training; evaluation and validation fly the nominal world), after the "
                         "crash sites above.", CLEARANCE_TEXT)
     lines += crash_sites()
+    lines += own_distribution()
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "

@@ -309,3 +309,21 @@ def test_the_ablation_summary_counts_the_verdicts_of_the_claims_table(results_md
             # the table's figures are rounded to 4 decimals: leave that much slack at the border
             if abs(abs(float(a) - float(b)) - half) > 2e-4:
                 assert (row["holds"] == spread) == (abs(float(a) - float(b)) < half), row
+
+
+def test_own_distribution_table(results_md):
+    """Each checkpoint's success per kind, overall and S_pw are its JSON's (docs/own_distribution/)."""
+    rows = table_with(results_md, "checkpoint", "env-steps", "elements_loops", "all", "S_pw")
+    d = ROOT / "docs" / "own_distribution"
+    results = {p.stem: json.loads(p.read_text()) for p in d.glob("*.json")}
+    assert len(rows) == len(results)
+    by_steps = {}
+    for r in results.values():
+        by_steps.setdefault(f"{r['env_steps']:.3g}", []).append(r)
+    for row in rows:
+        candidates = [r for r in by_steps[row["env-steps"]] if f"{r['s_pw']:.4f}" == row["S_pw"]]
+        assert len(candidates) == 1, row
+        (r,) = candidates
+        assert row["all"] == f"{pct(r['success_rate'], 1)}%"
+        for kind, k in r["kinds"].items():
+            assert row[kind] == f"{pct(k['success_rate'], 0)}%", (row["checkpoint"], kind)
