@@ -498,6 +498,11 @@ ABLATION_CLAIMS = (
 SPREAD = "within the seeds' spread"  # a difference no larger than the seeds' own half-range
 
 
+def _n(count: int, one: str, many: str) -> str:
+    """'1 holds', '2 hold'."""
+    return f"{count} {one if count == 1 else many}"
+
+
 def _ablation_seeds(name: str, checkpoint: str = "") -> list[dict]:
     """docs/ablations/<name>_s<seed><checkpoint>.json, one per seed: the validation-picked checkpoint
     (checkpoint "") or the final one ("_final"); for a committed model (models/<model>), its own
@@ -558,10 +563,11 @@ def ablations() -> list[str]:
         lines.append(f"| {text} | {ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %) | {verdict} |")
         verdicts.append(verdict)
     pending = len(verdicts) - sum(verdicts.count(v) for v in ("yes", "no", SPREAD))
-    held = verdicts.count("yes")
-    lines += ["", f"Of the paper's {len(verdicts)} directions, {held} hold{'s' if held == 1 else ''} here, "
-              f"{verdicts.count('no')} are reversed beyond the seeds' spread and {verdicts.count(SPREAD)} are {SPREAD} (no evidence either "
-              "way at this budget and number of seeds)" + (f"; {pending} have not run or have one seed." if pending else ".")]
+    held, reversed_, within = (verdicts.count(v) for v in ("yes", "no", SPREAD))
+    lines += ["", f"Of the paper's {len(verdicts)} directions, {_n(held, 'holds', 'hold')} here, "
+              f"{_n(reversed_, 'is', 'are')} reversed beyond the seeds' spread and {_n(within, 'is', 'are')} {SPREAD} "
+              "(no evidence either way at this budget and number of seeds)"
+              + (f"; {_n(pending, 'waits', 'wait')} for a run or a second seed." if pending else ".")]
     if eap := eap_laps():
         lines += ["", eap]
     for other, title, main_is, other_is in SETTINGS:

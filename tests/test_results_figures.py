@@ -288,11 +288,12 @@ def test_the_ablation_summary_counts_the_verdicts_of_the_claims_table(results_md
     verdicts = [r["holds"] for r in rows]
     spread = "within the seeds' spread"
     pending = len(verdicts) - sum(verdicts.count(v) for v in ("yes", "no", spread))
-    held = verdicts.count("yes")
-    assert (f"Of the paper's {len(rows)} directions, {held} hold{'s' if held == 1 else ''} here, "
-            f"{verdicts.count('no')} are reversed beyond the seeds' spread and {verdicts.count(spread)} are "
+    held, rev, within = (verdicts.count(v) for v in ("yes", "no", spread))
+    verb = lambda k, one, many: f"{k} {one if k == 1 else many}"  # noqa: E731
+    assert (f"Of the paper's {len(rows)} directions, {verb(held, 'holds', 'hold')} here, "
+            f"{verb(rev, 'is', 'are')} reversed beyond the seeds' spread and {verb(within, 'is', 'are')} "
             f"{spread}") in results_md
-    assert (f"; {pending} have not run or have one seed." in results_md) == (pending > 0)
+    assert (f"; {verb(pending, 'waits', 'wait')} for a run or a second seed." in results_md) == (pending > 0)
     ablation = {r["experiment"].strip("`"): r for r in table_with(results_md, "row", "experiment", "seeds", "paper")}
 
     def mean_half(cell: str) -> tuple[float, float]:
