@@ -498,6 +498,29 @@ ABLATION_CLAIMS = (
 SPREAD = "within the seeds' spread"  # a difference no larger than the seeds' own half-range
 
 
+def _direction(a: list[float], b: list[float], sign: int) -> tuple[str, str]:
+    """Row a's S_pw per seed against row b's: ("mean a against mean b (±x %)", whether a - b has the
+    sign the paper reports). A difference inside the seeds' spread is no evidence either way, nor is one seed."""
+    ma, mb = sum(a) / len(a), sum(b) / len(b)
+    spread = max((max(v) - min(v)) / 2 for v in (a, b))
+    if min(len(a), len(b)) < 2:
+        verdict = "not yet: one seed"
+    elif abs(ma - mb) <= spread:
+        verdict = SPREAD
+    else:
+        verdict = "yes" if (ma - mb) * sign > 0 else "no"
+    return f"{ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %)", verdict
+
+
+def _tally(verdicts: list[str]) -> str:
+    """'2 hold, 1 is reversed beyond the seeds' spread, 4 are within it, 2 wait for a run or a second seed'."""
+    held, reversed_, within = (verdicts.count(v) for v in ("yes", "no", SPREAD))
+    pending = len(verdicts) - held - reversed_ - within
+    return (f"{_n(held, 'holds', 'hold')}, {_n(reversed_, 'is', 'are')} reversed beyond the seeds' spread, "
+            f"{_n(within, 'is', 'are')} within it" + (f", {_n(pending, 'waits', 'wait')} for a run or a second seed"
+                                                     if pending else ""))
+
+
 def _n(count: int, one: str, many: str) -> str:
     """'1 holds', '2 hold'."""
     return f"{count} {one if count == 1 else many}"
@@ -532,42 +555,33 @@ def ablations() -> list[str]:
     and whether the paper's direction holds here (docs/ablations/, written by agileflight experiment eval)."""
     lines = ["| row | experiment | seeds | env-steps | in-family S_pw | in-family success | out-of-family S_pw | "
              "out-of-family success | paper |", "|---|---|---|---|---|---|---|---|---|"]
-    spw: dict[str, list[float]] = {}
+    spw: dict[str, dict[str, list[float]]] = {}  # row -> test set -> S_pw per seed
     missing = []
     for name, label, paper in ABLATION_ROWS:
         seeds = _ablation_seeds(name)
         if not seeds:
             missing.append(f"`{name}`")
             continue
-        spw[name] = [s["testset"]["s_pw"] for s in seeds]
+        spw[name] = {k: [s[k]["s_pw"] for s in seeds] for k in ("testset", "testset_oof")}
         cells = [_mean_spread([s[k][m] for s in seeds], f) for k in ("testset", "testset_oof")
                  for m, f in (("s_pw", ".4f"), ("success_rate", ".1%"))]
         steps = sum(x["env_steps"] for x in seeds) / len(seeds)
         lines.append(f"| {label} | `{name}` | {len(seeds)} | {steps:.3g} | " + " | ".join(cells) + f" | {paper} |")
-    lines += ["", "| the paper's direction | here (in-family S_pw, mean over seeds) | holds |", "|---|---|---|"]
-    verdicts = []
+    lines += ["", "| the paper's direction | here (in-family S_pw, mean over seeds) | holds | out-of-family S_pw | "
+              "holds out of family |", "|---|---|---|---|---|"]
+    verdicts, oof_verdicts = [], []
     for a, b, sign, text in ABLATION_CLAIMS:
         if a not in spw or b not in spw:
-            lines.append(f"| {text} | not run yet | - |")
+            lines.append(f"| {text} | not run yet | - | - | - |")
             verdicts.append("not run yet")
+            oof_verdicts.append("not run yet")
             continue
-        ma, mb = (sum(spw[x]) / len(spw[x]) for x in (a, b))
-        # a difference inside the seeds' spread is no evidence either way, nor is one seed
-        spread = max((max(v) - min(v)) / 2 for v in (spw[a], spw[b]))
-        if min(len(spw[a]), len(spw[b])) < 2:
-            verdict = "not yet: one seed"
-        elif abs(ma - mb) <= spread:
-            verdict = SPREAD
-        else:
-            verdict = "yes" if (ma - mb) * sign > 0 else "no"
-        lines.append(f"| {text} | {ma:.4f} against {mb:.4f} ({(ma / mb - 1) * 100:+.1f} %) | {verdict} |")
-        verdicts.append(verdict)
-    pending = len(verdicts) - sum(verdicts.count(v) for v in ("yes", "no", SPREAD))
-    held, reversed_, within = (verdicts.count(v) for v in ("yes", "no", SPREAD))
-    lines += ["", f"Of the paper's {len(verdicts)} directions, {_n(held, 'holds', 'hold')} here, "
-              f"{_n(reversed_, 'is', 'are')} reversed beyond the seeds' spread and {_n(within, 'is', 'are')} {SPREAD} "
-              "(no evidence either way at this budget and number of seeds)"
-              + (f"; {_n(pending, 'waits', 'wait')} for a run or a second seed." if pending else ".")]
+        cells = [_direction(spw[a][k], spw[b][k], sign) for k in ("testset", "testset_oof")]
+        lines.append(f"| {text} | " + " | ".join(f"{c} | {v}" for c, v in cells) + " |")
+        verdicts.append(cells[0][1])
+        oof_verdicts.append(cells[1][1])
+    lines += ["", f"Of the paper's {len(verdicts)} directions, in family {_tally(verdicts)}; out of family "
+              f"{_tally(oof_verdicts)} (within the spread: no evidence either way at this budget and number of seeds)."]
     if eap := eap_laps():
         lines += ["", eap]
     for other, title, main_is, other_is in SETTINGS:
@@ -873,7 +887,11 @@ def main() -> int:
               "start before a random gate (`random_start_gate: 0.5`), which the paper does not describe. With 1024 slots "
               "the run that never switches still trains on 1024 different tracks, ten times the paper's 96: the "
               "switching rules have less to add here. Spearman's window is 100 iterations, not the paper's 600: a "
-              "5·10^7 run has about 490. A ± is half the range over seeds.", "", *ablations(), *ablation_figures(),
+              "5·10^7 run has about 490. The specialist's row is the committed `models/st_splits/` (seed 0) beside "
+              "`agileflight experiment run st_splits threads=1 --seeds 1` (its config's 6·10^7 env-steps, without "
+              "validation: the final checkpoint); the forgetting run is `agileflight train "
+              "configs/experiments/forgetting.yaml threads=1` (seed 0) beside `agileflight experiment run forgetting "
+              "threads=1 --seeds 1`. A ± is half the range over seeds.", "", *ablations(), *ablation_figures(),
               *forgetting(), *validation_agreement()]
     lines += ["", "## Core tracks", "", "Core tracks (fastest lap over successful runs; mean ± std of each run's fastest lap):", "",
               "| model | track set | track | success | fastest lap [s] | mean lap [s] | ± std |", "|---|---|---|---|---|---|---|"]

@@ -282,34 +282,40 @@ def test_validation_agreement_table(results_md):
 
 
 def test_the_ablation_summary_counts_the_verdicts_of_the_claims_table(results_md):
-    """The sentence under the paper's directions counts that table's verdicts; each verdict
-    follows from the two rows' in-family S_pw in the ablation table (mean and half-range)."""
-    rows = table_with(results_md, "the paper's direction", "holds")
-    verdicts = [r["holds"] for r in rows]
+    """The sentence under the paper's directions counts that table's verdicts, in family and out of
+    family; each verdict follows from the two rows' S_pw in the ablation table (mean and half-range)."""
+    rows = table_with(results_md, "the paper's direction", "holds", "holds out of family")
     spread = "within the seeds' spread"
-    pending = len(verdicts) - sum(verdicts.count(v) for v in ("yes", "no", spread))
-    held, rev, within = (verdicts.count(v) for v in ("yes", "no", spread))
     verb = lambda k, one, many: f"{k} {one if k == 1 else many}"  # noqa: E731
-    assert (f"Of the paper's {len(rows)} directions, {verb(held, 'holds', 'hold')} here, "
-            f"{verb(rev, 'is', 'are')} reversed beyond the seeds' spread and {verb(within, 'is', 'are')} "
-            f"{spread}") in results_md
-    assert (f"; {verb(pending, 'waits', 'wait')} for a run or a second seed." in results_md) == (pending > 0)
-    ablation = {r["experiment"].strip("`"): r for r in table_with(results_md, "row", "experiment", "seeds", "paper")}
+
+    def tally(verdicts):
+        held, rev, within = (verdicts.count(v) for v in ("yes", "no", spread))
+        pending = len(verdicts) - held - rev - within
+        return (f"{verb(held, 'holds', 'hold')}, {verb(rev, 'is', 'are')} reversed beyond the seeds' spread, "
+                f"{verb(within, 'is', 'are')} within it"
+                + (f", {verb(pending, 'waits', 'wait')} for a run or a second seed" if pending else ""))
+
+    assert (f"Of the paper's {len(rows)} directions, in family {tally([r['holds'] for r in rows])}; out of family "
+            f"{tally([r['holds out of family'] for r in rows])} (") in results_md
+    ablation = table_with(results_md, "row", "experiment", "seeds", "paper")
 
     def mean_half(cell: str) -> tuple[float, float]:
         m, _, h = cell.partition(" ± ")
         return float(m), float(h or 0)
 
     for row in rows:
-        a, b = row["here (in-family S_pw, mean over seeds)"].split(" (")[0].split(" against ")
-        if row["holds"] in ("yes", "no", spread):
-            (ra,) = [r for r in ablation.values() if mean_half(r["in-family S_pw"])[0] == float(a)]
-            (rb,) = [r for r in ablation.values() if mean_half(r["in-family S_pw"])[0] == float(b)]
+        for here, holds, column in (("here (in-family S_pw, mean over seeds)", "holds", "in-family S_pw"),
+                                    ("out-of-family S_pw", "holds out of family", "out-of-family S_pw")):
+            if row[holds] not in ("yes", "no", spread):
+                continue
+            a, b = row[here].split(" (")[0].split(" against ")
+            (ra,) = [r for r in ablation if mean_half(r[column])[0] == float(a)]
+            (rb,) = [r for r in ablation if mean_half(r[column])[0] == float(b)]
             assert int(ra["seeds"]) >= 2 and int(rb["seeds"]) >= 2, row
-            half = max(mean_half(ra["in-family S_pw"])[1], mean_half(rb["in-family S_pw"])[1])
+            half = max(mean_half(ra[column])[1], mean_half(rb[column])[1])
             # the table's figures are rounded to 4 decimals: leave that much slack at the border
             if abs(abs(float(a) - float(b)) - half) > 2e-4:
-                assert (row["holds"] == spread) == (abs(float(a) - float(b)) < half), row
+                assert (row[holds] == spread) == (abs(float(a) - float(b)) < half), (row, holds)
 
 
 def test_own_distribution_table(results_md):
