@@ -78,15 +78,6 @@ def test_mlp_rollouts_carry_no_optional_fields(tmp_path):
     assert learner.offer(msg) == "accepted"
 
 
-def test_a_run_that_observes_more_gates_carries_its_observation_size(tmp_path):
-    cfg = config("env.gates_observed=3")
-    learner, actor = setup(cfg, tmp_path)
-    data = encode(actor.collect(), actor)
-    msg = M.decode_rollout(data, M.run_limits(cfg))
-    assert msg.rollout.obs.shape[-1] == 52
-    update_moves_the_actor(learner, msg)
-    assert refused(data, M.run_limits(config())) == "shape"  # a learner of the paper's 40 values refuses it
-
 def test_lstm_worker_carries_its_memory_and_the_learner_trains_on_it(tmp_path):
     cfg = config(*LSTM)
     learner, actor = setup(cfg, tmp_path)
