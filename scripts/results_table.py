@@ -736,7 +736,7 @@ def forgetting(learned: float = 0.75) -> list[str]:
              f"success of {val.runs} runs on each track every {val.every} iterations; 'learned' is a success of at "
              f"least {learned:.0%}; each cell {names}):", "",
              "| track | trained [M env-steps] | first learned | last learned | success at the end |", "|---|---|---|---|---|"]
-    ends, lost = [], []
+    ends, fates = [], []
     for i, track in enumerate(c["sequence"]):
         first, last, final = [], [], []
         for _, run in seeds:
@@ -747,15 +747,42 @@ def forgetting(learned: float = 0.75) -> list[str]:
             final.append(f"{v[-1]:.0%}")
         lines.append(f"| {track} | {i * span / 1e6:.1f}-{(i + 1) * span / 1e6:.1f} | {' / '.join(first)} | "
                      f"{' / '.join(last)} | {' / '.join(final)} |")
-        end = [sum(run[f"val_track_{track}_success"][-3:]) / 3 for _, run in seeds]  # the last three validations
+        end = [_last_three(run[f"val_track_{track}_success"]) for _, run in seeds]
         ends.append(f"{track} {' / '.join(f'{e:.0%}' for e in end)}")
-        if i < len(c["sequence"]) - 1 and all(e < 0.5 for e in end):
-            lost.append(track)
-    lines += ["", "The paper's claim (each earlier track is lost when the next one starts and never recovered) holds "
-              f"here{' in every seed' if len(seeds) > 1 else ''} for {', '.join(lost) if lost else 'none'} of the "
-              f"{len(c['sequence']) - 1} earlier tracks (success in the run's last three validations: "
-              + ", ".join(ends) + ")."]
-    return lines
+        if i < len(c["sequence"]) - 1:  # the last track has no next one to be lost to
+            fates.append((track, [forgetting_fate(run[f"val_track_{track}_success"], learned) for _, run in seeds]))
+    return lines + ["", forgetting_verdict(fates, [k for k, _ in seeds])
+                    + ". Success in the run's last three validations: " + ", ".join(ends) + "."]
+
+
+def _last_three(success: list) -> float:
+    v = [x for x in success if x is not None][-3:]
+    return sum(v) / len(v) if v else 0.0
+
+
+def forgetting_fate(success: list, learned: float = 0.75) -> str:
+    """One earlier track in one seed of the forgetting run: 'never learned' (its validation success
+    never reached `learned`), 'lost' (it did, and the run's last three validations average below
+    0.5) or 'kept'."""
+    if not any(x is not None and x >= learned for x in success):
+        return "never learned"
+    return "lost" if _last_three(success) < 0.5 else "kept"
+
+
+def forgetting_verdict(fates: list[tuple[str, list[str]]], seeds: list[int]) -> str:
+    """The paper's claim against each earlier track's fate per seed: it holds where every track a
+    seed learned was lost; a track a seed never learned is no evidence either way."""
+    learned = [(t, f) for t, per_seed in fates for f in per_seed if f != "never learned"]
+    lost = sum(f == "lost" for _, f in learned)
+    per_track = "; ".join(
+        f"{t} " + (per_seed[0] + (" in every seed" if len(per_seed) > 1 else "") if len(set(per_seed)) == 1
+                   else ", ".join(f"{f} in seed {k}" for k, f in zip(seeds, per_seed)))
+        for t, per_seed in fates)
+    verdict = ("cannot be checked" if not learned else "holds" if lost == len(learned)
+               else "does not hold" if lost == 0 else "holds in part")
+    return (f"The paper's claim (each earlier track is lost when the next one starts and never recovered) "
+            f"{verdict} here: of the {len(learned)} times an earlier track was learned (track and seed), it was "
+            f"lost {lost} time{'s' if lost != 1 else ''}: {per_track}")
 
 
 def _curves_module():

@@ -334,3 +334,35 @@ def test_own_distribution_table(results_md):
         assert row["all"] == f"{pct(r['success_rate'], 1)}%"
         for kind, k in r["kinds"].items():
             assert row[kind] == f"{pct(k['success_rate'], 0)}%", (row["checkpoint"], kind)
+
+
+def _results_table_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("results_table", ROOT / "scripts" / "results_table.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_forgetting_fates_and_verdict():
+    """A track a seed never learned is no evidence; one it learned is lost when the run's last three
+    validations average below one half."""
+    mod = _results_table_module()
+    assert mod.forgetting_fate([0.0, 0.5, 0.5]) == "never learned"
+    assert mod.forgetting_fate([1.0, 0.25, 0.0, None, 0.5]) == "lost"      # (0.25 + 0.0 + 0.5) / 3
+    assert mod.forgetting_fate([0.0, 0.75, 0.5, 0.5, 0.5]) == "kept"
+    every = mod.forgetting_verdict([("a", ["lost", "lost"]), ("b", ["lost", "never learned"])], [0, 1])
+    assert every.startswith("The paper's claim") and " holds here: of the 3 times" in every and "lost 3 times" in every
+    assert "a lost in every seed; b lost in seed 0, never learned in seed 1" in every
+    part = mod.forgetting_verdict([("a", ["lost", "kept"])], [0, 1])
+    assert "holds in part" in part and "lost 1 time:" in part
+    assert "does not hold" in mod.forgetting_verdict([("a", ["kept"])], [0])
+    assert "cannot be checked" in mod.forgetting_verdict([("a", ["never learned"])], [0])
+
+
+def test_the_forgetting_verdict_in_the_report_is_the_curves(results_md):
+    """The sentence in docs/results.md is what the committed curves give."""
+    mod = _results_table_module()
+    sentence = next(line for line in mod.forgetting() if line.startswith("The paper's claim"))
+    assert sentence in results_md
