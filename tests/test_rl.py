@@ -183,3 +183,15 @@ def test_numbers_without_a_dot_read_as_numbers(tmp_path):
         load_train_config("configs/experiments/st_splits.yaml", ["total_env_steps=5.5e0"])
     with pytest.raises(ConfigError, match="ppo.lr: expected a number, got 'fast'"):
         load_train_config("configs/experiments/st_splits.yaml", ["ppo.lr=fast"])
+
+
+def test_bf16_warning_names_the_setting_where_bfloat16_is_emulated(monkeypatch):
+    """The warning follows oneDNN's own answer on a CPU and is silent on CUDA."""
+    from agileflight.rl import networks
+
+    monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda: False)
+    assert networks.bf16_slow_here("cpu") and not networks.bf16_slow_here("cuda")
+    assert "dagger.bf16=false" in networks.bf16_warning("cpu", "dagger.bf16")
+    assert networks.bf16_warning("cuda:0", "dagger.bf16") == ""
+    monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda: True)
+    assert networks.bf16_warning("cpu", "ppo.network.bf16") == ""

@@ -1,6 +1,10 @@
 """`agileflight distill --teacher CKPT --config YAML [key=value ...]`: a vision student by DAgger."""
 from __future__ import annotations
 
+import sys
+
+from agileflight.rl.networks import bf16_warning
+
 
 def _distill(args) -> int:
     from agileflight.training.config import load_distill_config
@@ -13,6 +17,9 @@ def _distill(args) -> int:
         overrides.append(f"teacher={args.teacher}")
     cfg = load_distill_config(args.config, overrides)
     distiller = Distiller(cfg, runs_dir=args.runs_dir, resume=args.resume)
+    for on, setting in ((cfg.dagger.bf16, "dagger.bf16"), (cfg.ppo.network.bf16, "ppo.network.bf16")):
+        if on and (warning := bf16_warning(cfg.device, setting)):
+            print(warning, file=sys.stderr, flush=True)
     print(f"distilling {cfg.teacher} into {cfg.run}: {cfg.num_envs} slots x {cfg.rollout_steps} steps per "
           f"iteration, {cfg.total_env_steps:,} env-steps; files in {distiller.dir}", flush=True)
     distiller.train()

@@ -1,6 +1,10 @@
 """`agileflight train CONFIG [key=value ...] [--resume]`."""
 from __future__ import annotations
 
+import sys
+
+from agileflight.rl.networks import bf16_warning
+
 
 def _train(args) -> int:
     from agileflight.training.config import load_train_config
@@ -13,6 +17,8 @@ def _train(args) -> int:
         overrides.append(f"init_from={args.init_from}")
     cfg = load_train_config(args.config, overrides)
     trainer = Trainer(cfg, runs_dir=args.runs_dir, resume=args.resume)
+    if cfg.ppo.network.bf16 and (warning := bf16_warning(cfg.device, "ppo.network.bf16")):
+        print(warning, file=sys.stderr, flush=True)
     print(f"training {cfg.run}: {cfg.num_envs} slots x {cfg.rollout_steps} steps per iteration, "
           f"{cfg.total_env_steps:,} env-steps; files in {trainer.dir}", flush=True)
     trainer.train()

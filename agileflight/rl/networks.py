@@ -72,6 +72,26 @@ def mlp(inp: int, hidden: list[int], out: int, activation: str, out_gain: float)
     return nn.Sequential(*layers)
 
 
+def bf16_slow_here(device: str | torch.device) -> bool:
+    """True where bfloat16 layers have no native kernels: a CPU without AVX-512 BF16 or AMX, where
+    oneDNN emulates them and a training loop in bfloat16 ran at 0.15x its float32 env-steps/s
+    (docs/benchmarks.md). CUDA and CPUs with those instructions are fast."""
+    if torch.device(device).type != "cpu":
+        return False
+    try:
+        return not torch.ops.mkldnn._is_mkldnn_bf16_supported()
+    except (AttributeError, RuntimeError):  # a torch build without oneDNN: no fast path either
+        return True
+
+
+def bf16_warning(device: str | torch.device, setting: str) -> str:
+    """A line for the user when `setting` (true) asks for bfloat16 where it is slow, else ''."""
+    if not bf16_slow_here(device):
+        return ""
+    return (f"warning: {setting}: true, but this CPU has no native bfloat16 (AVX-512 BF16 or AMX): "
+            f"the layers run emulated, several times slower than float32; set {setting}=false here")
+
+
 def run_net(net: nn.Module, x: torch.Tensor, bf16: bool) -> torch.Tensor:
     """net(x), its layers in bfloat16 when asked; the result is float32 either way."""
     if not bf16:
