@@ -316,6 +316,95 @@ BODY_BROAD_5E7 = (
      ROOT / "docs" / "ablation_body_broad", "eval_step_0050M"))
 
 
+# generalist_state_body_broad_plus seed 0 at 5e7 env-steps (a snapshot of its 5e8 run): what its one-change runs compare with
+PLUS_5E7 = (
+    ("the three together: `generalist_state_body_broad_plus.yaml` seed 0, validation pick within 5·10^7",
+     ROOT / "docs" / "ablation_body_broad_plus", "eval_best_val_testset"),
+    ("the three together: `generalist_state_body_broad_plus.yaml` seed 0, at 5·10^7",
+     ROOT / "docs" / "ablation_body_broad_plus", "eval_final_testset"))
+
+DEV_SET = ("The development set is `agileflight tracks testset --family oof --seed 7 --out runs/dev7`, its 36 "
+           "generated tracks (`runs/dev7/oof-*.yaml`: 12 racing elements, 8 each of Fourier, Lissajous and polygon; "
+           "the four published layouts are the test set's own and are left out): the out-of-family generators at "
+           "another seed, for choosing between checkpoints without looking at a test set. 25 runs per track, seed 0.")
+
+
+PLUS_INTRO = ("`generalist_state_body_broad_plus.yaml` trains the broad mix in the body frame with the three changes "
+              "above that each lifted out-of-family success at 5·10^7 env-steps, together: the gate distance capped at "
+              "10 m, split-S dives at every height and 0.1 m of frame clearance in training, for the paper's 5·10^8 "
+              "env-steps. Its 5·10^7 snapshot (`step_0050M.pt`) and its validation pick as it stood then, against "
+              "`generalist_state_body_broad.yaml` at the same seed and budget (the adaptive learning rate does not "
+              "depend on the total).")
+
+PLUS_TEXT = ("Together they are about as good as the best of them alone, not better: out of family 61.3 % and 61.1 % "
+             "(S_pw 0.1499 and 0.1490) against 57.4-61.0 % for each change alone and 53.6 % and 50.1 % for the broad "
+             "mix, in family 88.0 % and 93.4 %. The racing elements rise to 68-74 % (42-67 % alone), and the laps are "
+             "slower: Figure8 4.56-4.62 s, Kidney 3.96-4.00 s against 4.38-4.50 s and 3.64-3.84 s. SplitS is not flown, "
+             "though the dives alone flew it; of the published layouts a quarter of the runs at 5·10^7. The run goes "
+             "on to 5·10^8.")
+
+DEV_TEXT = ("On the development set the 5·10^7 snapshot of the three together is ahead of its validation pick "
+            "(74.7 % against 67.9 %), which the out-of-family test set does not separate (61.1 % and 61.3 %), and "
+            "both are ahead of the committed broad-mix model (62.1 %). Averaging the weights of three snapshots 10^7 "
+            "env-steps apart (`python scripts/average_checkpoints.py runs/generalist_state_body_broad_plus/checkpoints/"
+            "step_00{40,50,60}M.pt --out runs/plus_at50/avg_40_60.pt`) flies fewer runs than any of the three "
+            "(64.1 % against 69.1-74.7 %): which tracks a snapshot fails is not noise around a common solution that "
+            "the mean recovers.")
+
+
+G3_INTRO = ("`generalist_state_body_broad_plus_g3.yaml` is the three together observing three gates ahead instead of "
+            "the paper's two (`env.gates_observed: 3`: the third gate's corners from the second's, 52 values), so that "
+            "a slalom's or hairpin's line can be set up one gate earlier; against the three together's 5·10^7 "
+            "snapshot and validation pick, same seed, budget and validation set.")
+
+G3_TEXT = ("On the test sets it is ahead out of family (64.7 % and 65.5 %, S_pw 0.1541 and 0.1633, against 61.3 % "
+           "and 61.1 %), most of it on the four published layouts (55-60 % against 0-25 %), and it flies all four core "
+           "tracks, SplitS included (7.84 s and 7.58 s), where the three together fly three; in family 89.7 % and "
+           "89.8 %. On the development set, which leaves the published layouts out, it is behind (63.9 % and 62.3 % "
+           "against 67.9 % and 74.7 %); both sets have it lower on the polygons (development 60-61 % against 88 %, "
+           "test 62-64 % against 75-76 %), and the racing elements and Fourier tracks move in opposite directions on "
+           "the two. One seed of each; the development set decides what is adopted, and it does not adopt the third "
+           "gate.")
+
+
+def dev_table(rows) -> list[str]:
+    """Checkpoints on the development set: S_pw, success and success by kind. rows: (label, JSON path);
+    rows whose JSON is missing are left out."""
+    kinds = [k for k in KINDS if k != "published"]
+    lines = ["| checkpoint | S_pw | success | " + " | ".join(kinds) + " |", "|---" * (3 + len(kinds)) + "|"]
+    for label, path in rows:
+        if not path.is_file():
+            continue
+        r = json.loads(path.read_text())
+        by_kind = kind_success(r["tracks"])
+        lines.append(f"| {label} | {r['s_pw']:.4f} | {r['success_rate']:.1%} | "
+                     + " | ".join(f"{by_kind[k]:.0%}" if k in by_kind else "-" for k in kinds) + " |")
+    return lines if len(lines) > 2 else []
+
+
+def plus_runs() -> list[str]:
+    """generalist_state_body_broad_plus's 5e7 snapshot against the broad mix, and the runs that
+    change one thing against it, on both test sets and on the development set."""
+    d = ROOT / "docs"
+    lines = later_stage("ablation_body_broad_plus", "the three together", "generalist_state_body_broad_plus.yaml",
+                        "the 5·10^7 snapshot of its 5·10^8 run", "The three together", PLUS_INTRO, PLUS_TEXT,
+                        compare=BODY_BROAD_5E7)
+    lines += later_stage("ablation_body_broad_plus_g3", "three gates", "generalist_state_body_broad_plus_g3.yaml",
+                         "5·10^7 env-steps", "Three gates observed", G3_INTRO, G3_TEXT, compare=PLUS_5E7)
+    dev = dev_table([
+        ("`models/generalist_state_body_broad/` (8.7·10^7)", d / "ablation_body_broad_plus" / "eval_body_broad_model_dev7.json"),
+        ("the three together, validation pick within 5·10^7", d / "ablation_body_broad_plus" / "eval_best_val_dev7.json"),
+        ("the three together, at 5·10^7", d / "ablation_body_broad_plus" / "eval_final_dev7.json"),
+        ("the three together, at 4·10^7", d / "ablation_body_broad_plus" / "eval_step_0040M_dev7.json"),
+        ("the three together, at 6·10^7", d / "ablation_body_broad_plus" / "eval_step_0060M_dev7.json"),
+        ("the three together, the mean of its 4, 5 and 6·10^7 weights", d / "ablation_body_broad_plus" / "eval_avg_40_60_dev7.json"),
+        ("three gates, validation pick", d / "ablation_body_broad_plus_g3" / "eval_best_val_dev7.json"),
+        ("three gates, final (5·10^7)", d / "ablation_body_broad_plus_g3" / "eval_final_dev7.json")])
+    if dev:
+        lines += ["", "On the development set:", "", DEV_SET, "", *dev, "", DEV_TEXT]
+    return lines
+
+
 def one_change(folder: str, label: str, config: str, title: str, intro: str, text: str) -> list[str]:
     """A 5·10^7 run that changes one thing against generalist_state_body_broad seed 0."""
     return later_stage(folder, label, config, "5·10^7 env-steps", title,
@@ -890,6 +979,7 @@ def main() -> int:
                         "crash sites above.", CLEARANCE_TEXT)
     lines += crash_sites()
     lines += own_distribution()
+    lines += plus_runs()
     lines += ["", "## How the policies fly SplitS", "",
               "Where the generalist's time goes on the track where its gap is largest: 8 jittered runs of 600 control "
               "steps each, the first 100 (the start) left out (`python scripts/flight_stats.py models/<model>/model.pt "
