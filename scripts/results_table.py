@@ -345,7 +345,10 @@ PLUS_TEXT = ("Together they are about as good as the best of them alone, not bet
 
 DEV_TEXT = ("On the development set the 5·10^7 snapshot of the three together is ahead of its validation pick "
             "(74.7 % against 67.9 %), which the out-of-family test set does not separate (61.1 % and 61.3 %), and "
-            "both are ahead of the committed broad-mix model (62.1 %). Averaging the weights of three snapshots 10^7 "
+            "both are ahead of the committed broad-mix model (62.1 %). Of its snapshots every 10^7 env-steps from "
+            "4·10^7 to 10^8 the one at 7·10^7 flies the most (80.0 %; the others 69.1-74.7 %): it is "
+            "`models/generalist_state_body_broad_plus/`, with 96.3 % and 70.9 % success on the two test sets (S_pw "
+            "0.2599 and 0.1733). Averaging the weights of three snapshots 10^7 "
             "env-steps apart (`python scripts/average_checkpoints.py runs/generalist_state_body_broad_plus/checkpoints/"
             "step_00{40,50,60}M.pt --out runs/plus_at50/avg_40_60.pt`) flies fewer runs than any of the three "
             "(64.1 % against 69.1-74.7 %): which tracks a snapshot fails is not noise around a common solution that "
@@ -397,6 +400,10 @@ def plus_runs() -> list[str]:
         ("the three together, at 5·10^7", d / "ablation_body_broad_plus" / "eval_final_dev7.json"),
         ("the three together, at 4·10^7", d / "ablation_body_broad_plus" / "eval_step_0040M_dev7.json"),
         ("the three together, at 6·10^7", d / "ablation_body_broad_plus" / "eval_step_0060M_dev7.json"),
+        ("the three together, at 7·10^7 (`models/generalist_state_body_broad_plus/`)", d / "ablation_body_broad_plus" / "eval_step_0070M_dev7.json"),
+        ("the three together, at 8·10^7", d / "ablation_body_broad_plus" / "eval_step_0080M_dev7.json"),
+        ("the three together, at 9·10^7", d / "ablation_body_broad_plus" / "eval_step_0090M_dev7.json"),
+        ("the three together, at 10^8", d / "ablation_body_broad_plus" / "eval_step_0100M_dev7.json"),
         ("the three together, the mean of its 4, 5 and 6·10^7 weights", d / "ablation_body_broad_plus" / "eval_avg_40_60_dev7.json"),
         ("three gates, validation pick", d / "ablation_body_broad_plus_g3" / "eval_best_val_dev7.json"),
         ("three gates, final (5·10^7)", d / "ablation_body_broad_plus_g3" / "eval_final_dev7.json")])
@@ -925,6 +932,10 @@ def main() -> int:
         lines += ["", "The interim body-frame generalist (`models/generalist_state_body_broad/`, the broad mix from "
                   "scratch) against the same specialists; a track it does not fly has no gap and is left out of the "
                   "mean.", "", *lap_gap(results, "generalist_state_body_broad")]
+    if "generalist_state_body_broad_plus" in results:
+        lines += ["", "The interim generalist of the three together (`models/generalist_state_body_broad_plus/`, its "
+                  "7·10^7-env-step snapshot, picked on the development set) against the same specialists.", "",
+                  *lap_gap(results, "generalist_state_body_broad_plus")]
     lines += ["", "## Where training episodes start", "",
               "Both runs continue the 10^8-env-step snapshot of `configs/experiments/generalist_state.yaml` for "
               "5·10^7 env-steps with the same config and seed; they differ only in where training episodes start: a "
