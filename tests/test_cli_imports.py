@@ -1,5 +1,6 @@
 """The command line's layering: `agileflight --help` and the library's commands import neither
-Zenoh nor services/; the cluster's commands reach their service only when they run."""
+Zenoh nor services/ (nor torch, for help: it takes seconds to import); the cluster's commands
+reach their service only when they run."""
 from __future__ import annotations
 
 import os
@@ -22,7 +23,7 @@ def run_python(code: str, timeout: float = 120) -> subprocess.CompletedProcess:
 def test_help_imports_no_zenoh_and_no_services(argv):
     code = ("import sys, agileflight.cli as cli\n"
             f"try:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass\n"
-            "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('zenoh', 'services'))\n"
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('zenoh', 'services', 'torch'))\n"
             "assert not bad, bad\n")
     r = run_python(code)
     assert r.returncode == 0, r.stderr[-2000:]

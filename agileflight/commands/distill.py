@@ -1,12 +1,11 @@
 """`agileflight distill --teacher CKPT --config YAML [key=value ...]`: a vision student by DAgger."""
 from __future__ import annotations
 
-import sys
-
-from agileflight.rl.networks import bf16_warning
-
 
 def _distill(args) -> int:
+    import sys
+
+    from agileflight.rl.networks import bf16_warning
     from agileflight.training.config import load_distill_config
     from agileflight.training.distill import Distiller
 

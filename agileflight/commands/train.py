@@ -1,12 +1,11 @@
 """`agileflight train CONFIG [key=value ...] [--resume]`."""
 from __future__ import annotations
 
-import sys
-
-from agileflight.rl.networks import bf16_warning
-
 
 def _train(args) -> int:
+    import sys
+
+    from agileflight.rl.networks import bf16_warning
     from agileflight.training.config import load_train_config
     from agileflight.training.trainer import Trainer
 
