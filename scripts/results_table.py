@@ -388,25 +388,25 @@ def dev_table(rows) -> list[str]:
 def plus_runs() -> list[str]:
     """generalist_state_body_broad_plus's 5e7 snapshot against the broad mix, and the runs that
     change one thing against it, on both test sets and on the development set."""
-    d = ROOT / "docs"
-    lines = later_stage("ablation_body_broad_plus", "the three together", "generalist_state_body_broad_plus.yaml",
+    plus, g3 = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_body_broad_plus_g3"
+    lines = later_stage(plus.name, "the three together", "generalist_state_body_broad_plus.yaml",
                         "the 5·10^7 snapshot of its 5·10^8 run", "The three together", PLUS_INTRO, PLUS_TEXT,
                         compare=BODY_BROAD_5E7)
-    lines += later_stage("ablation_body_broad_plus_g3", "three gates", "generalist_state_body_broad_plus_g3.yaml",
+    lines += later_stage(g3.name, "three gates", "generalist_state_body_broad_plus_g3.yaml",
                          "5·10^7 env-steps", "Three gates observed", G3_INTRO, G3_TEXT, compare=PLUS_5E7)
     dev = dev_table([
-        ("`models/generalist_state_body_broad/` (8.7·10^7)", d / "ablation_body_broad_plus" / "eval_body_broad_model_dev7.json"),
-        ("the three together, validation pick within 5·10^7", d / "ablation_body_broad_plus" / "eval_best_val_dev7.json"),
-        ("the three together, at 5·10^7", d / "ablation_body_broad_plus" / "eval_final_dev7.json"),
-        ("the three together, at 4·10^7", d / "ablation_body_broad_plus" / "eval_step_0040M_dev7.json"),
-        ("the three together, at 6·10^7", d / "ablation_body_broad_plus" / "eval_step_0060M_dev7.json"),
-        ("the three together, at 7·10^7 (`models/generalist_state_body_broad_plus/`)", d / "ablation_body_broad_plus" / "eval_step_0070M_dev7.json"),
-        ("the three together, at 8·10^7", d / "ablation_body_broad_plus" / "eval_step_0080M_dev7.json"),
-        ("the three together, at 9·10^7", d / "ablation_body_broad_plus" / "eval_step_0090M_dev7.json"),
-        ("the three together, at 10^8", d / "ablation_body_broad_plus" / "eval_step_0100M_dev7.json"),
-        ("the three together, the mean of its 4, 5 and 6·10^7 weights", d / "ablation_body_broad_plus" / "eval_avg_40_60_dev7.json"),
-        ("three gates, validation pick", d / "ablation_body_broad_plus_g3" / "eval_best_val_dev7.json"),
-        ("three gates, final (5·10^7)", d / "ablation_body_broad_plus_g3" / "eval_final_dev7.json")])
+        ("`models/generalist_state_body_broad/` (8.7·10^7)", plus / "eval_body_broad_model_dev7.json"),
+        ("the three together, validation pick within 5·10^7", plus / "eval_best_val_dev7.json"),
+        ("the three together, at 5·10^7", plus / "eval_final_dev7.json"),
+        ("the three together, at 4·10^7", plus / "eval_step_0040M_dev7.json"),
+        ("the three together, at 6·10^7", plus / "eval_step_0060M_dev7.json"),
+        ("the three together, at 7·10^7 (`models/generalist_state_body_broad_plus/`)", plus / "eval_step_0070M_dev7.json"),
+        ("the three together, at 8·10^7", plus / "eval_step_0080M_dev7.json"),
+        ("the three together, at 9·10^7", plus / "eval_step_0090M_dev7.json"),
+        ("the three together, at 10^8", plus / "eval_step_0100M_dev7.json"),
+        ("the three together, the mean of its 4, 5 and 6·10^7 weights", plus / "eval_avg_40_60_dev7.json"),
+        ("three gates, validation pick", g3 / "eval_best_val_dev7.json"),
+        ("three gates, final (5·10^7)", g3 / "eval_final_dev7.json")])
     if dev:
         lines += ["", "On the development set:", "", DEV_SET, "", *dev, "", DEV_TEXT]
     return lines

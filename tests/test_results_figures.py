@@ -18,6 +18,16 @@ def evals() -> dict[tuple[str, str], dict]:
             for p in sorted(MODELS.glob("*/eval_*.json"))}
 
 
+def load_script(name: str):
+    """scripts/<name>.py as a module (the scripts are not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def tables(text: str) -> list[list[dict]]:
     """Every markdown table of `text` as a list of {header: cell} rows."""
     out, lines = [], text.splitlines()
@@ -215,11 +225,7 @@ def test_generalist_against_specialists_tables(results_md):
 def test_ablation_curves_extract_the_validation_records_and_draw_both_figures(tmp_path):
     """scripts/ablation_curves.py on two hand-made runs: only validation records are taken,
     per track for the forgetting run, with its sequence from the run's config."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("ablation_curves", ROOT / "scripts" / "ablation_curves.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script("ablation_curves")
     runs = tmp_path / "runs"
     for name, val, cfg in (
             ("generalist_state_paper_s0", {"val_in_s_pw": 0.2, "val_oof_s_pw": 0.05, "val_score": 0.125}, ""),
@@ -337,19 +343,10 @@ def test_own_distribution_table(results_md):
             assert row[kind] == f"{pct(k['success_rate'], 0)}%", (row["checkpoint"], kind)
 
 
-def _results_table_module():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("results_table", ROOT / "scripts" / "results_table.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_forgetting_fates_and_verdict():
     """A track a seed never learned is no evidence; one it learned is lost when the run's last three
     validations average below one half."""
-    mod = _results_table_module()
+    mod = load_script("results_table")
     assert mod.forgetting_fate([0.0, 0.5, 0.5]) == "never learned"
     assert mod.forgetting_fate([1.0, 0.25, 0.0, None, 0.5]) == "lost"      # (0.25 + 0.0 + 0.5) / 3
     assert mod.forgetting_fate([0.0, 0.75, 0.5, 0.5, 0.5]) == "kept"
@@ -364,6 +361,6 @@ def test_forgetting_fates_and_verdict():
 
 def test_the_forgetting_verdict_in_the_report_is_the_curves(results_md):
     """The sentence in docs/results.md is what the committed curves give."""
-    mod = _results_table_module()
+    mod = load_script("results_table")
     sentence = next(line for line in mod.forgetting() if line.startswith("The paper's claim"))
     assert sentence in results_md
