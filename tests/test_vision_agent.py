@@ -162,13 +162,14 @@ def test_a_dagger_iteration_lowers_the_imitation_loss_on_its_data():
     assert share == 1.0
 
 
-def tiny_distillation(tmp_path, gradient_steps: int = 2, **kw) -> DistillConfig:
-    """A distillation of teacher_ppo() (saved as a checkpoint in tmp_path) on SplitS, 4 slots x 10 steps."""
+def tiny_distillation(tmp_path, gradient_steps: int = 2, teacher_env: EnvConfig | None = None, **kw) -> DistillConfig:
+    """A distillation of teacher_ppo() (saved as a checkpoint in tmp_path, with `teacher_env`)
+    on SplitS, 4 slots x 10 steps."""
     torch.manual_seed(0)
     teacher = teacher_ppo()
     teacher_path = tmp_path / "teacher.pt"
-    torch.save({"ppo": teacher.state_dict(), "config": {"env": to_dict(EnvConfig()), "ppo": to_dict(teacher.cfg)}},
-               teacher_path)
+    torch.save({"ppo": teacher.state_dict(),
+                "config": {"env": to_dict(teacher_env or EnvConfig()), "ppo": to_dict(teacher.cfg)}}, teacher_path)
     return DistillConfig(run="student", teacher=str(teacher_path), threads=1, num_envs=4, rollout_steps=10,
                          ppo=VISION_PPO, env=EnvConfig(observation="vision"),
                          dagger=DAggerConfig(gradient_steps=gradient_steps, minibatch=16, replay_iterations=2),
@@ -231,8 +232,26 @@ def test_a_resumed_distillation_continues_the_student_the_slots_and_the_counters
     assert again.env_steps == 80 and again.iteration == 2
 
 
-def test_a_teacher_that_observes_other_gates_than_the_student_env_is_refused(tmp_path):
-    cfg = tiny_distillation(tmp_path)
-    cfg.env = EnvConfig(observation="vision", gates_observed=3)
-    with pytest.raises(ValueError, match="env.gates_observed is 2, this run's env.gates_observed is 3"):
-        Distiller(cfg, runs_dir=tmp_path, quiet=True)
+def test_a_body_frame_teacher_labels_the_states_as_its_own_env_shows_them(tmp_path):
+    cfg = tiny_distillation(tmp_path, teacher_env=EnvConfig(observation_frame="body"), total_env_steps=40)
+    d = Distiller(cfg, runs_dir=tmp_path, quiet=True)
+    assert d.teacher_env is not None and d.teacher_env.observation_frame == "body"
+    obs = d.env.reset()
+    assert torch.equal(d.env.state_observation_as(d.env.cfg), obs)
+    seen = d.env.state_observation_as(d.teacher_env)
+    assert not torch.allclose(seen, obs)  # the same state, another frame
+    data, *_ = fly_mixture(d.env, d.student, d.teacher, obs, 1, beta=1.0, gen=torch.Generator().manual_seed(0),
+                           stats=EpisodeStats(), teacher_env=d.teacher_env)
+    assert torch.allclose(data.labels, d.teacher.act(seen, deterministic=True)[0].clamp(-1, 1))
+    assert not torch.allclose(data.labels, d.teacher.act(obs, deterministic=True)[0].clamp(-1, 1))
+    assert torch.equal(data.obs, obs)  # the student keeps its own (world-frame) observation
+    # its normalizer is fitted on the first iteration's states, not copied from the teacher
+    d.train()
+    assert d.student.norm.count == pytest.approx(40, abs=1e-3)
+    assert not torch.allclose(d.student.norm.mean, d.teacher.norm.mean)
+
+
+def test_a_teacher_that_sees_what_the_student_env_shows_lends_its_normalizer(tmp_path):
+    d = Distiller(tiny_distillation(tmp_path), runs_dir=tmp_path, quiet=True)
+    assert d.teacher_env is None
+    assert torch.equal(d.student.norm.mean, d.teacher.norm.mean)

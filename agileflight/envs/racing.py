@@ -254,10 +254,15 @@ class RacingEnv:
         return pos, yaw, nxt
 
     def _observe(self) -> torch.Tensor:
+        return self.state_observation_as(self.cfg)
+
+    def state_observation_as(self, cfg: EnvConfig) -> torch.Tensor:
+        """Every slot's state observation as an env of `cfg` would give it (its frame, gate
+        distance cap and gates observed): how a state teacher of another frame sees this env."""
         s = self.sim.state
         return state_observation(s.quat, s.vel, s.omega, self.action, s.pos, self.corners, self.next_gate,
-                                 self.gates.count, self.cfg.observation_frame, self.cfg.gate_distance_cap,
-                                 self.cfg.gates_observed)
+                                 self.gates.count, cfg.observation_frame, cfg.gate_distance_cap,
+                                 cfg.gates_observed)
 
     def _render(self) -> None:
         """The onboard image of every slot as it is now (observation: vision only)."""

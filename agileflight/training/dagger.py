@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from agileflight.envs.racing import RacingEnv
+from agileflight.envs.racing import EnvConfig, RacingEnv
 from agileflight.rl.ppo import PPO
 from agileflight.training.config import DAggerConfig
 from agileflight.training.rollout import EpisodeStats
@@ -66,11 +66,13 @@ class Replay:
 
 @torch.no_grad()
 def fly_mixture(env: RacingEnv, student: PPO, teacher: PPO, obs: torch.Tensor, steps: int, beta: float,
-                gen: torch.Generator, stats: EpisodeStats) -> tuple[Samples, torch.Tensor, torch.Tensor, float]:
+                gen: torch.Generator, stats: EpisodeStats,
+                teacher_env: EnvConfig | None = None) -> tuple[Samples, torch.Tensor, torch.Tensor, float]:
     """`steps` steps of every slot, each slot and step flying the teacher's action with
-    probability beta and the student's otherwise (both deterministic). Returns the labelled
-    samples, the observation after the last step, the rewards [T, N] (for the task set) and
-    the share of steps the student flew."""
+    probability beta and the student's otherwise (both deterministic). The teacher sees the
+    state observation as an env of `teacher_env` gives it (None: the student's own, `obs`).
+    Returns the labelled samples, the observation after the last step, the rewards [T, N]
+    (for the task set) and the share of steps the student flew."""
     if env.image is None:
         raise ValueError("the student needs the onboard images: env.observation must be vision")
     n = obs.shape[0]
@@ -80,7 +82,8 @@ def fly_mixture(env: RacingEnv, student: PPO, teacher: PPO, obs: torch.Tensor, s
     rewards = torch.empty(steps, n)
     flown_by_student = 0
     for t in range(steps):
-        label, _ = teacher.act(obs, deterministic=True)
+        seen = obs if teacher_env is None else env.state_observation_as(teacher_env)
+        label, _ = teacher.act(seen, deterministic=True)
         own, _ = student.act(obs, deterministic=True, images=env.image)
         use_teacher = (torch.rand(n, generator=gen) < beta).to(label.device)
         images[t], buf_obs[t] = env.image.cpu(), obs.cpu()

@@ -28,6 +28,7 @@ from agileflight.training.rundir import restore_run, run_checkpoint, start_run
 from agileflight.training.tasks import make_taskset
 from agileflight.training.validate import ValidationSchedule
 
+_VIEW_FIELDS = ("observation_frame", "gate_distance_cap", "gates_observed")  # what the state observation depends on
 _LOSS_SAMPLES = 4096  # the newest iteration's samples whose imitation loss is logged (a fixed subset: cheap)
 
 
@@ -41,19 +42,21 @@ class Distiller:
         teacher = load_policy(cfg.teacher, cfg.device)
         if teacher.ppo.vision or teacher.ppo.recurrent:
             raise ValueError(f"teacher {cfg.teacher}: must be a feed-forward state policy (network.actor: mlp)")
-        for field in ("gates_observed", "observation_frame"):  # the teacher reads the student's env's state
-            if getattr(teacher.env_cfg, field) != getattr(cfg.env, field):
-                raise ValueError(f"teacher {cfg.teacher}: env.{field} is {getattr(teacher.env_cfg, field)!r}, "
-                                 f"this run's env.{field} is {getattr(cfg.env, field)!r}: they must agree")
         self.teacher = teacher.ppo
+        # a teacher of another observation (a body-frame one, say) sees the student's env as
+        # its own env would show it; the student's normalizer then cannot be the teacher's
+        own_view = all(getattr(teacher.env_cfg, f) == getattr(cfg.env, f) for f in _VIEW_FIELDS)
+        self.teacher_env = None if own_view else teacher.env_cfg
         (self.dir / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
 
         self.tasks = make_taskset(cfg, self.dir / "tasks.jsonl")  # reads num_envs, rollout_steps, env, tasks
         self.env = RacingEnv(cfg.env, self.tasks.initial_tracks(), cfg.device, seed=cfg.seed)
         self.student = make_ppo(cfg.ppo, cfg.env, cfg.device, initial_action(cfg.env))
-        # the teacher's statistics, frozen: they cover the states flown, and a dataset whose
-        # inputs keep their meaning across iterations is what the regression needs
-        self.student.norm.load_state_dict(self.teacher.norm.state_dict())
+        # frozen statistics, so that the dataset's inputs keep their meaning across iterations:
+        # the teacher's where it sees what the student sees, else those of the first
+        # iteration's states (the teacher's own flight at beta_start = 1)
+        if self.teacher_env is None:
+            self.student.norm.load_state_dict(self.teacher.norm.state_dict())
         self.replay = Replay(cfg.dagger.replay_iterations * cfg.num_envs * cfg.rollout_steps)
         self.gen = torch.Generator().manual_seed(cfg.seed + 2)
         self.env_steps = 0
@@ -84,7 +87,9 @@ class Distiller:
         beta = cfg.dagger.beta(self.iteration)
         t0 = time.perf_counter()
         new, obs, rewards, student_share = fly_mixture(self.env, self.student, self.teacher, obs,
-                                                       cfg.rollout_steps, beta, self.gen, stats)
+                                                       cfg.rollout_steps, beta, self.gen, stats, self.teacher_env)
+        if self.iteration == 0 and self.teacher_env is not None:
+            self.student.norm.update(new.obs)
         self.replay.add(new)
         self.env_steps += len(new)
         switched = self.tasks.step(self.iteration, rewards.sum(0).numpy())
