@@ -15,8 +15,11 @@ and wait times per rollout: where the time goes.
 
 With --worker-cpu F every worker runs in a cgroup of its own capped at F of one core
 (services/cpucap.py), so that W workers on this machine behave like W small machines and
-collection is the bound; each cluster row then also gives the ideal rate, W x the 1-worker
-rate of the same lag (when 1 is among --workers), and the efficiency, measured / ideal.
+collection is the bound; with --worker-pace S every worker emulates a machine that takes S
+seconds per rollout (it collects at this machine's speed, then waits out the rest of S), a
+machine of fixed speed whatever the others do. Each cluster row then also gives the ideal
+rate, W x the 1-worker rate of the same lag (when 1 is among --workers), and the efficiency,
+measured / ideal.
 
 It lives in services/ because it starts the services; `agileflight bench cluster` imports it
 only when it runs.
@@ -55,6 +58,10 @@ def add_arguments(p) -> None:
     p.add_argument("--cpu-period-ms", type=float, default=100.0, metavar="MS",
                    help="the CFS period over which --worker-cpu is accounted (default: 100, the kernel's): a capped "
                    "worker that spent its share waits for the next period, so a shorter one stalls it less at a time")
+    p.add_argument("--worker-pace", type=float, default=0.0, metavar="S",
+                   help="every worker emulates a machine that takes S seconds per rollout: it collects, then waits "
+                   "out the rest of S before publishing (default: 0, off); a rollout that took longer is counted "
+                   "in the row's pace_overruns")
     p.add_argument("--envs-per-worker", type=int, default=0, metavar="N",
                    help="give every worker N slots and the run W x N of them, as adding machines does (default: 0, "
                    "num_envs split over the W workers)")
@@ -207,7 +214,7 @@ def _status(endpoint: str, run: str) -> dict | None:
 def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, iterations: int, warmup: int,
                     base: Path, timeout: float, learner_threads: int = 0, worker_nice: int = 5,
                     worker_cpu: float | None = None, envs_per_worker: int = 0,
-                    learner_env: dict | None = None, cpu_period_us: int = 100_000) -> dict:
+                    learner_env: dict | None = None, cpu_period_us: int = 100_000, worker_pace: float = 0.0) -> dict:
     from agileflight.cluster.run_config import load_cluster_run_config
 
     run = f"bench_w{workers}_lag{lag}_t{learner_threads}"
@@ -237,7 +244,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
 
                 caps.append(CpuCap(worker_cpu, cpu_period_us))  # before the start: a cap that cannot be made starts nothing
             start(f"worker-{i}", "services.worker", "--router", endpoint, "--run", run, "--envs", str(envs),
-                  "--id", f"bench-{i}", "--nice", str(worker_nice), threads=1)
+                  "--id", f"bench-{i}", "--nice", str(worker_nice), "--pace-s", str(worker_pace), threads=1)
         worker_procs = procs[-workers:]
         metrics = runs / run / "metrics.jsonl"
         end = time.monotonic() + timeout
@@ -278,6 +285,7 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
     timings = [worker["timing"] for worker in status.get("workers", []) if worker.get("timing")]
     collect = [timing.get("collect_s") for timing in timings]
     wait = [timing.get("wait_s") for timing in timings]
+    paced = [timing["pace_wait_s"] for timing in timings if "pace_wait_s" in timing]
     return {
         "env_steps_per_s": (lines[-1]["env_steps"] - lines[0]["env_steps"]) / max(wall, 1e-9),
         "workers_per_update": statistics.mean(x["workers"] for x in timed),
@@ -296,6 +304,9 @@ def measure_cluster(config: str, overrides: list[str], workers: int, lag: int, i
         "learner_threads": lt,
         "worker_cpu": worker_cpu,
         "cpu_period_ms": cpu_period_us / 1000 if worker_cpu else None,
+        "worker_pace_s": worker_pace or None,
+        "pace_wait_s": statistics.median(paced) if paced else None,
+        "pace_overruns": sum(int(timing.get("pace_overruns", 0)) for timing in timings) if worker_pace else None,
     }
 
 
@@ -341,6 +352,10 @@ def run(args) -> list[dict]:
         if not args.envs_per_worker:
             check_workers(args.workers, cfg.num_envs)
         learner_env = key_values(args.learner_env)
+        if not args.worker_pace >= 0.0:
+            raise ValueError(f"--worker-pace {args.worker_pace}: must be >= 0 seconds (0: off)")
+        if args.worker_pace and args.worker_cpu:
+            raise ValueError("--worker-pace and --worker-cpu are two ways to emulate worker machines: pick one")
     except ValueError as e:
         raise SystemExit(f"bench cluster: {e}") from None
     period_us = round(args.cpu_period_ms * 1000)
@@ -366,6 +381,7 @@ def run(args) -> list[dict]:
         f"{cfg.ppo.epochs} epochs; {args.warmup} + {args.iterations} updates, {args.repeats} repeats, {os.cpu_count()} cores, "
         f"OMP_WAIT_POLICY={args.omp_wait_policy or os.environ.get('OMP_WAIT_POLICY', '(unset)')}"
         + (f"; each worker capped at {args.worker_cpu:g} of a core per {args.cpu_period_ms:g} ms" if args.worker_cpu else "")
+        + (f"; each worker paced to {args.worker_pace:g} s per rollout" if args.worker_pace else "")
         + (f"; learner with {' '.join(args.learner_env)}" if args.learner_env else ""))
     results: dict[tuple, list[dict]] = {}  # (mode, workers, max_policy_lag, threads) -> repeats
     from agileflight.progress import progress
@@ -390,7 +406,8 @@ def run(args) -> list[dict]:
                     for workers in args.workers:
                         r = measure_cluster(args.config, overrides, workers, lag, args.iterations, args.warmup,
                                             base / f"cluster_{rep}", args.timeout, lt, args.worker_nice,
-                                            args.worker_cpu, args.envs_per_worker, learner_env, period_us)
+                                            args.worker_cpu, args.envs_per_worker, learner_env, period_us,
+                                            args.worker_pace)
                         results.setdefault(("cluster", workers, lag, lt), []).append(r)
                         say(f"  repeat {rep}: cluster {workers} worker{'s' if workers > 1 else ' '} lag {lag}, learner "
                             f"{r['learner_threads']} threads {r['env_steps_per_s']:>9,.0f} env-steps/s")
@@ -412,7 +429,7 @@ def run(args) -> list[dict]:
             row.update(collect_frac=statistics.median(r["collect_frac"] for r in rs), threads=rs[0]["threads"])
         else:
             for k in ("update_s", "update_frac", "decode_frac", "publish_frac", "rollout_bytes", "latency_ms_median",
-                      "latency_ms_p90", "worker_collect_s", "worker_wait_s", "workers_per_update"):
+                      "latency_ms_p90", "worker_collect_s", "worker_wait_s", "workers_per_update", "pace_wait_s"):
                 vals = [r[k] for r in rs if r.get(k) is not None]
                 row[k] = statistics.median(vals) if vals else None
             row["envs_per_worker"] = rs[0]["envs_per_worker"]
@@ -423,6 +440,12 @@ def run(args) -> list[dict]:
             row["learner_threads_arg"] = threads  # the --learner-threads value (0: as `make up` chooses)
             row["worker_cpu"] = rs[0]["worker_cpu"]  # the cap of each worker, cores (None: uncapped)
             row["cpu_period_ms"] = rs[0]["cpu_period_ms"]  # the period it is accounted over
+            row["worker_pace_s"] = rs[0]["worker_pace_s"]  # seconds per rollout of each emulated machine
+            # rollouts slower than the pace (over all repeats): the emulation held where this is 0
+            row["pace_overruns"] = sum(r["pace_overruns"] for r in rs) if args.worker_pace else None
+            # what the paced workers offer: W x (slots x steps) / pace
+            row["offered_env_steps_per_s"] = (row["num_envs"] * cfg.rollout_steps / args.worker_pace
+                                              if args.worker_pace else None)
             row["learner_env"] = list(args.learner_env)
             row["lag_histogram"] = rs[-1]["lag_histogram"]
             row["dropped"] = rs[-1]["dropped"]
@@ -452,6 +475,10 @@ def run(args) -> list[dict]:
         print(f"codec ({max(args.workers)} workers' rollout): {codec['rollout_bytes'] / 1e6:.2f} MB, encode "
               f"{codec['encode_ms']:.1f} ms, decode + validate {codec['decode_ms']:.1f} ms; weights "
               f"{codec['weights_bytes'] / 1e3:.0f} kB")
+        if args.worker_pace:
+            over = sum(r["pace_overruns"] for r in rows if r.get("pace_overruns"))
+            print(f"workers paced to {args.worker_pace:g} s per rollout: {over} rollout(s) took longer (0: the "
+                  "emulated machines kept their speed)")
     return rows
 
 
@@ -504,8 +531,10 @@ def plot_scale_out(rows: list[dict], out: str | Path) -> Path:
             ax.axhline(r["env_steps_per_s"], color="grey", ls="-.", alpha=0.6, label="in-process trainer")
             break
     cap = next((r.get("worker_cpu") for r in cluster if r.get("worker_cpu")), None)
+    pace = next((r.get("worker_pace_s") for r in cluster if r.get("worker_pace_s")), None)
     envs = next((r.get("envs_per_worker") for r in cluster), None)
-    ax.set_xlabel("workers" + (f" (each capped at {cap:g} of a core, {envs} slots)" if cap else ""))
+    ax.set_xlabel("workers" + (f" (each capped at {cap:g} of a core, {envs} slots)" if cap else "")
+                  + (f" (each paced to {pace:g} s per rollout, {envs} slots)" if pace else ""))
     ax.set_ylabel("env-steps/s consumed by the learner")
     ax.set_xscale("log", base=2)
     ax.set_xticks(sorted({r["workers"] for r in cluster}))

@@ -45,6 +45,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "the learner's config.device is the learner's)")
     p.add_argument("--nice", type=int, default=0, help="raise this process's niceness by this much (default: 0; "
                    "`make up` gives workers 5, so that the learner they feed on the same machine keeps its core)")
+    p.add_argument("--pace-s", type=float, default=0.0, metavar="S",
+                   help="emulate a machine that takes S seconds per rollout: after collecting, wait out the rest of "
+                   "S before publishing (benchmarks; default: 0, as fast as this machine collects)")
     p.add_argument("--log-file", default=None)
     p.add_argument("--log-level", default="INFO")
     p.add_argument("--count", "-n", type=int, default=1, help="worker processes to start (default: 1)")
@@ -67,6 +70,9 @@ def run(args) -> int:
         args.router = local_router()[0]
     ident = args.id or default_id("worker")
     wire.check_name(ident)
+    if not args.pace_s >= 0.0:  # also NaN
+        log.error("--pace-s %s: must be >= 0 seconds (0: no pacing)", args.pace_s)
+        return 2
     try:
         session = open_session("client", args.router, args.lease_ms, args.zenoh_config, stop=stop)
     except ConnectionError as e:
@@ -114,6 +120,8 @@ class WorkerLoop:
         self.assign_inbox = Inbox(0, self.wake)
         self.taken_inbox = Inbox(8, self.wake)
         self.timing = {"collect_s": 0.0, "wait_s": 0.0, "encode_s": 0.0, "publish_s": 0.0}
+        if args.pace_s:  # what the emulated machine waited, and how often this one was slower than it
+            self.timing.update(pace_wait_s=0.0, pace_overruns=0)
 
     # ------------------------------------------------------------------ the process
     def serve(self) -> int:
@@ -291,6 +299,13 @@ class WorkerLoop:
         wire, timing = self.wire, self.timing
         collected = self.core.collect()
         timing["collect_s"] = collected.collect_s
+        if self.args.pace_s:
+            # a machine of fixed speed: its rollout is ready pace_s after collection began
+            rest = self.args.pace_s - collected.collect_s
+            timing["pace_wait_s"] = max(rest, 0.0)
+            timing["pace_overruns"] += rest < 0
+            if rest > 0 and self.stop.wait(rest):
+                return
         t0 = time.perf_counter()
         e = collected.episodes
         ep = wire.episodes_to_arrays(e.returns, e.gates, e.laps, e.crashed, e.success, e.best)

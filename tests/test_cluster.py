@@ -313,3 +313,24 @@ def test_learner_restart_resumes_version_steps_optimizer_normalizer(cluster):
     lines = [json.loads(x) for x in (cluster.run_dir / "metrics.jsonl").read_text().splitlines()]
     first = next(x for x in lines if x["learner_life"] == L["learner_life"])  # the new learner life's lines
     assert first["version"] == version + 1 and first["env_steps"] > steps
+
+
+def test_a_paced_worker_emulates_a_machine_of_fixed_speed(cluster):
+    """`--pace-s S` (bench cluster --worker-pace): a rollout is put S seconds after its
+    collection began, what the emulated machine waited is in the worker's timing."""
+    pace = 2.0
+    cluster.start("paced", "services.worker", "--router", cluster.endpoint, "--id", "paced", "--lease-ms", "1000",
+                  "--pace-s", str(pace))
+    try:
+        def paced_timing(s):
+            w = next((w for w in s["workers"] if w["id"] == "paced"), None)
+            return w is not None and w["accepted"] >= 2 and "pace_wait_s" in w["timing"]
+        s = cluster.wait_status("two rollouts of the paced worker", paced_timing, timeout=90)
+        timing = next(w for w in s["workers"] if w["id"] == "paced")["timing"]
+        assert timing["pace_overruns"] == 0 and 0 < timing["pace_wait_s"] < pace
+        assert timing["collect_s"] + timing["pace_wait_s"] == pytest.approx(pace, abs=1e-6)
+    finally:
+        cluster.kill("paced")
+    bad = subprocess.run([sys.executable, "-m", "services.worker", "--router", cluster.endpoint, "--pace-s", "-1"],
+                         cwd=ROOT, env=child_env(), capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "--pace-s -1.0: must be >= 0" in bad.stderr

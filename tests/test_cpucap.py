@@ -136,6 +136,11 @@ def test_bench_cluster_checks_its_cap_and_worker_counts():
     # a quota below the kernel's shortest for the period asked for stops the benchmark before it starts anything
     with pytest.raises(SystemExit, match="--cpu-period-ms 5: fraction must be at least 0.2"):
         bench_cluster.main(["--worker-cpu", "0.1", "--cpu-period-ms", "5", "--workers", "1", "--no-inprocess"])
+    # the two emulations of worker machines exclude each other, and a pace is a duration
+    with pytest.raises(SystemExit, match="--worker-pace and --worker-cpu"):
+        bench_cluster.main(["--worker-cpu", "0.1", "--worker-pace", "5", "--workers", "1", "--no-inprocess"])
+    with pytest.raises(SystemExit, match="--worker-pace -1.0: must be >= 0"):
+        bench_cluster.main(["--worker-pace", "-1", "--workers", "1", "--no-inprocess"])
 
 
 def test_bench_cluster_learner_env_items():
