@@ -123,3 +123,53 @@ def test_eta_reads_as_days_hours_minutes():
 
     assert [eta(5), eta(252), eta(3900), eta(2 * 86400 + 3 * 3600 + 5), eta(-3)] == \
         ["0m05s", "4m12s", "1h05m", "2d03h", "0m00s"]
+
+
+def test_sigterm_ends_a_training_process_after_its_iteration_with_the_checkpoint_saved(tmp_path):
+    """A background run ignores Ctrl-C: SIGTERM stops `agileflight train` between iterations,
+    with latest.pt at the last logged iteration, and --resume goes on from there."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import yaml
+
+    from agileflight.config import to_dict
+    from agileflight.rl.checkpoint import load_checkpoint
+    from procs import ROOT, child_env
+
+    cfg = tiny("constant", 50, 0.0)
+    cfg.total_env_steps = 10 ** 9  # far more than the test waits for
+    cfg.checkpoint_every = 10 ** 6  # only the stop saves
+    config = tmp_path / "tiny.yaml"
+    config.write_text(yaml.safe_dump(to_dict(cfg)))
+    metrics = tmp_path / "r" / "metrics.jsonl"
+
+    def train(*extra):
+        return subprocess.Popen([sys.executable, "-m", "agileflight.cli", "train", str(config), *extra, "--runs-dir",
+                                 str(tmp_path)], cwd=ROOT, env=child_env(), stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+
+    p = train()
+    try:
+        deadline = time.monotonic() + 120
+        while not (metrics.exists() and len(metrics.read_text().splitlines()) >= 2):
+            assert p.poll() is None and time.monotonic() < deadline, "no iterations logged"
+            time.sleep(0.2)
+        p.send_signal(signal.SIGTERM)
+        out, _ = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == 0, out
+    assert "stopped (SIGTERM)" in out and "--resume" in out
+    last = json.loads(metrics.read_text().splitlines()[-1])
+    ck = load_checkpoint(tmp_path / "r" / "checkpoints" / "latest.pt")
+    assert (ck["iteration"], ck["env_steps"]) == (last["iteration"], last["env_steps"])
+    more = last["env_steps"] + ENVS * STEPS
+    q = train(f"total_env_steps={more}", "--resume")
+    try:
+        out, _ = q.communicate(timeout=120)
+    finally:
+        q.kill()
+    assert q.returncode == 0 and f"done: {more:,} env-steps" in out, out

@@ -255,3 +255,23 @@ def test_a_teacher_that_sees_what_the_student_env_shows_lends_its_normalizer(tmp
     d = Distiller(tiny_distillation(tmp_path), runs_dir=tmp_path, quiet=True)
     assert d.teacher_env is None
     assert torch.equal(d.student.norm.mean, d.teacher.norm.mean)
+
+
+def test_sigterm_ends_a_distillation_after_its_iteration_with_the_checkpoint_saved(tmp_path):
+    import os
+    import signal
+
+    d = Distiller(tiny_distillation(tmp_path, total_env_steps=400), runs_dir=tmp_path, quiet=True)
+    iterate = d.iterate
+
+    def iterate_then_sigterm(obs, stats):
+        out = iterate(obs, stats)
+        os.kill(os.getpid(), signal.SIGTERM)  # as `kill PID` would, mid-run
+        return out
+
+    d.iterate = iterate_then_sigterm
+    before = signal.getsignal(signal.SIGTERM)
+    d.train()
+    assert d.stopped and d.iteration == 1 and d.env_steps == 40
+    assert load_checkpoint(d.store.path("latest"))["iteration"] == 1
+    assert signal.getsignal(signal.SIGTERM) is before  # the handler is the run's only

@@ -22,7 +22,11 @@ def _distill(args) -> int:
     print(f"distilling {cfg.teacher} into {cfg.run}: {cfg.num_envs} slots x {cfg.rollout_steps} steps per "
           f"iteration, {cfg.total_env_steps:,} env-steps; files in {distiller.dir}", flush=True)
     distiller.train()
-    print(f"done: {distiller.env_steps:,} env-steps, checkpoint {distiller.store.path('latest')}")
+    if distiller.stopped:
+        print(f"stopped (SIGTERM) at {distiller.env_steps:,} env-steps, checkpoint {distiller.store.path('latest')}; "
+              "continue with the same command and --resume")
+    else:
+        print(f"done: {distiller.env_steps:,} env-steps, checkpoint {distiller.store.path('latest')}")
     return 0
 
 

@@ -21,7 +21,11 @@ def _train(args) -> int:
     print(f"training {cfg.run}: {cfg.num_envs} slots x {cfg.rollout_steps} steps per iteration, "
           f"{cfg.total_env_steps:,} env-steps; files in {trainer.dir}", flush=True)
     trainer.train()
-    print(f"done: {trainer.env_steps:,} env-steps, checkpoint {trainer.store.path('latest')}")
+    if trainer.stopped:
+        print(f"stopped (SIGTERM) at {trainer.env_steps:,} env-steps, checkpoint {trainer.store.path('latest')}; "
+              "continue with the same command and --resume")
+    else:
+        print(f"done: {trainer.env_steps:,} env-steps, checkpoint {trainer.store.path('latest')}")
     return 0
 
 

@@ -25,6 +25,7 @@ from agileflight.training.config import DistillConfig
 from agileflight.training.dagger import Replay, Samples, fly_mixture, imitation_loss, regress
 from agileflight.training.rollout import EpisodeStats
 from agileflight.training.rundir import restore_run, run_checkpoint, start_run
+from agileflight.training.stop import GracefulStop
 from agileflight.training.tasks import make_taskset
 from agileflight.training.validate import ValidationSchedule
 
@@ -60,6 +61,7 @@ class Distiller:
         self.replay = Replay(cfg.dagger.replay_iterations * cfg.num_envs * cfg.rollout_steps)
         self.gen = torch.Generator().manual_seed(cfg.seed + 2)
         self.env_steps = 0
+        self.stopped = False  # by SIGTERM, before total_env_steps
         self.iteration = 0
         self.wall_before = 0.0
         self.validation = ValidationSchedule(cfg.validation, self.store, quiet)
@@ -118,8 +120,9 @@ class Distiller:
         metrics = MetricsLog(self.dir, tensorboard=False)
         last_log, steps_at_log = time.time(), 0
         summary: dict = {}
+        stop = GracefulStop.install()  # SIGTERM: finish this iteration, save, return
         try:
-            while self.env_steps < cfg.total_env_steps:
+            while self.env_steps < cfg.total_env_steps and not stop.requested:
                 obs, record = self.iterate(obs, stats)
                 now = time.time()
                 if now - last_log >= cfg.log_every_s or self.env_steps >= cfg.total_env_steps:
@@ -138,6 +141,8 @@ class Distiller:
                 if self.iteration % cfg.checkpoint_every == 0:
                     self.save()
         finally:
+            stop.restore()
+            self.stopped = stop.requested
             metrics.close()
             self.save()
             self.tasks.close()

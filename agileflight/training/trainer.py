@@ -17,6 +17,7 @@ from agileflight.rl.checkpoint import load_checkpoint
 from agileflight.training.config import TrainConfig
 from agileflight.training.rollout import EpisodeStats, collect, training_score
 from agileflight.training.rundir import restore_run, run_checkpoint, start_run
+from agileflight.training.stop import GracefulStop
 from agileflight.training.tasks import make_taskset
 from agileflight.training.validate import ValidationSchedule
 
@@ -39,6 +40,7 @@ class Trainer:
         self.env = RacingEnv(cfg.env, self.tasks.initial_tracks(), cfg.device, seed=cfg.seed)
         self.ppo = make_ppo(cfg.ppo, cfg.env, cfg.device, initial_action(cfg.env))
         self.env_steps = 0
+        self.stopped = False  # by SIGTERM, before total_env_steps
         self.iteration = 0
         self.wall_before = 0.0
         self.best_metric = -math.inf
@@ -84,8 +86,9 @@ class Trainer:
         t_collect = t_update = 0.0
         metrics = MetricsLog(self.dir, tensorboard=cfg.tensorboard)
         summary = {}
+        stop = GracefulStop.install()  # SIGTERM: finish this iteration, save, return
         try:
-            while self.env_steps < cfg.total_env_steps:
+            while self.env_steps < cfg.total_env_steps and not stop.requested:
                 t0 = time.perf_counter()
                 rollout, obs, self.memory = collect(self.env, self.ppo, obs, cfg.rollout_steps, stats, self.memory, on_step)
                 self.env_steps += rollout.num_steps
@@ -135,6 +138,8 @@ class Trainer:
                 if self.iteration % cfg.checkpoint_every == 0 or self.env_steps >= cfg.total_env_steps:
                     self.save()
         finally:
+            stop.restore()
+            self.stopped = stop.requested
             metrics.close()
             self.save()
             self.tasks.close()
