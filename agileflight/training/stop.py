@@ -2,8 +2,8 @@
 
 A run started in the background (`nohup ... &`) ignores SIGINT, and SIGTERM's default kills
 it wherever it stands; between `GracefulStop.install()` and `restore()` a SIGTERM only sets
-`requested`, which the training loop reads between iterations. Outside the main thread (where Python takes no
-signal handlers) it does nothing and `requested` stays False.
+`requested`, which the training loop reads between iterations. Outside the main thread
+(where Python takes no signal handlers) it does nothing and `requested` stays False.
 """
 from __future__ import annotations
 
