@@ -352,7 +352,9 @@ DEV_TEXT = ("On the development set the 5·10^7 snapshot of the three together i
             "env-steps apart (`python scripts/average_checkpoints.py runs/generalist_state_body_broad_plus/checkpoints/"
             "step_00{40,50,60}M.pt --out runs/plus_at50/avg_40_60.pt`) flies fewer runs than any of the three "
             "(64.1 % against 69.1-74.7 %): which tracks a snapshot fails is not noise around a common solution that "
-            "the mean recovers.")
+            "the mean recovers. The run went on: its snapshots from 1.1 to 1.6·10^8 fly 67.3-78.4 % (by kind, the "
+            "racing elements 59-82 % and the Lissajous figures 40-68 % from one snapshot to the next), none of them "
+            "more than the 7·10^7 one, which stays the model.")
 
 
 G3_INTRO = ("`generalist_state_body_broad_plus_g3.yaml` is the three together observing three gates ahead instead of "
@@ -368,6 +370,19 @@ G3_TEXT = ("On the test sets it is ahead out of family (64.7 % and 65.5 %, S_pw 
            "test 62-64 % against 75-76 %), and the racing elements and Fourier tracks move in opposite directions on "
            "the two. One seed of each; the development set decides what is adopted, and it does not adopt the third "
            "gate.")
+
+
+def steps_label(millions: int) -> str:
+    """Env-steps given in millions as the tables write them: 4·10^7, 10^8, 1.2·10^8."""
+    exp = len(str(millions)) + 5
+    lead = millions / 10 ** (exp - 6)
+    return f"10^{exp}" if lead == 1 else f"{lead:g}·10^{exp}"
+
+
+def snapshots(folder: Path, tag: str) -> list[tuple[int, Path]]:
+    """(millions of env-steps, path) of every eval_step_<NNNN>M_<tag>.json in folder, in order."""
+    found = [(int(p.name.split("_")[2][:-1]), p) for p in folder.glob(f"eval_step_*M_{tag}.json")]
+    return sorted(found)
 
 
 def dev_table(rows) -> list[str]:
@@ -398,12 +413,8 @@ def plus_runs() -> list[str]:
         ("`models/generalist_state_body_broad/` (8.7·10^7)", plus / "eval_body_broad_model_dev7.json"),
         ("the three together, validation pick within 5·10^7", plus / "eval_best_val_dev7.json"),
         ("the three together, at 5·10^7", plus / "eval_final_dev7.json"),
-        ("the three together, at 4·10^7", plus / "eval_step_0040M_dev7.json"),
-        ("the three together, at 6·10^7", plus / "eval_step_0060M_dev7.json"),
-        ("the three together, at 7·10^7 (`models/generalist_state_body_broad_plus/`)", plus / "eval_step_0070M_dev7.json"),
-        ("the three together, at 8·10^7", plus / "eval_step_0080M_dev7.json"),
-        ("the three together, at 9·10^7", plus / "eval_step_0090M_dev7.json"),
-        ("the three together, at 10^8", plus / "eval_step_0100M_dev7.json"),
+        *[(f"the three together, at {steps_label(m)}" + (" (`models/generalist_state_body_broad_plus/`)" if m == 70 else ""),
+           path) for m, path in snapshots(plus, "dev7") if m != 50],  # 5e7's is eval_final_dev7.json
         ("the three together, the mean of its 4, 5 and 6·10^7 weights", plus / "eval_avg_40_60_dev7.json"),
         ("three gates, validation pick", g3 / "eval_best_val_dev7.json"),
         ("three gates, final (5·10^7)", g3 / "eval_final_dev7.json")])
