@@ -23,3 +23,13 @@ def at_least(low: float, kind: type = int):
             raise argparse.ArgumentTypeError(f"must be >= {low}, got {text}")
         return value
     return parse
+
+
+def end_of_run(run) -> str:
+    """The last line of `train` and `distill` (a Trainer or Distiller after train()): where the
+    run stands and, when SIGTERM stopped it early, how to go on."""
+    latest = run.store.path("latest")
+    if run.stopped:
+        return (f"stopped (SIGTERM) at {run.env_steps:,} env-steps, checkpoint {latest}; "
+                "continue with the same command and --resume")
+    return f"done: {run.env_steps:,} env-steps, checkpoint {latest}"

@@ -5,6 +5,7 @@ from __future__ import annotations
 def _distill(args) -> int:
     import sys
 
+    from agileflight.commands import end_of_run
     from agileflight.rl.networks import bf16_warning
     from agileflight.training.config import load_distill_config
     from agileflight.training.distill import Distiller
@@ -22,11 +23,7 @@ def _distill(args) -> int:
     print(f"distilling {cfg.teacher} into {cfg.run}: {cfg.num_envs} slots x {cfg.rollout_steps} steps per "
           f"iteration, {cfg.total_env_steps:,} env-steps; files in {distiller.dir}", flush=True)
     distiller.train()
-    if distiller.stopped:
-        print(f"stopped (SIGTERM) at {distiller.env_steps:,} env-steps, checkpoint {distiller.store.path('latest')}; "
-              "continue with the same command and --resume")
-    else:
-        print(f"done: {distiller.env_steps:,} env-steps, checkpoint {distiller.store.path('latest')}")
+    print(end_of_run(distiller))
     return 0
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 def _train(args) -> int:
     import sys
 
+    from agileflight.commands import end_of_run
     from agileflight.rl.networks import bf16_warning
     from agileflight.training.config import load_train_config
     from agileflight.training.trainer import Trainer
@@ -21,11 +22,7 @@ def _train(args) -> int:
     print(f"training {cfg.run}: {cfg.num_envs} slots x {cfg.rollout_steps} steps per iteration, "
           f"{cfg.total_env_steps:,} env-steps; files in {trainer.dir}", flush=True)
     trainer.train()
-    if trainer.stopped:
-        print(f"stopped (SIGTERM) at {trainer.env_steps:,} env-steps, checkpoint {trainer.store.path('latest')}; "
-              "continue with the same command and --resume")
-    else:
-        print(f"done: {trainer.env_steps:,} env-steps, checkpoint {trainer.store.path('latest')}")
+    print(end_of_run(trainer))
     return 0
 
 
