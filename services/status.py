@@ -167,6 +167,10 @@ def render(s: dict):
         t.add_row("[bold]switches", str(T["switches"]), "[bold]tasks seen", str(T.get("tasks_seen")))
         t.add_row("[bold]p_switch", f"mean {_f(ps.get('mean'))}, max {_f(ps.get('max'))}",
                   "[bold]stale / invalid", f"{T.get('stale_returns', 0)} / {sum((T.get('invalid') or {}).values())}")
+        rp = T.get("replay")
+        if rp:  # failed-track replay on
+            t.add_row("[bold]replay buffer", f"{rp['size']} tracks, {_f(rp.get('crash_rate_mean'))} crashes/1000 steps",
+                      "[bold]replayed / dropped", f"{rp['replayed']} / {rp['dropped']}")
         slots = sorted(T.get("slots", []), key=lambda slot: -(slot.get("p_switch") or 0.0))[:12]
         slot_table = Table("slot", "worker", "track", "iter on it", "p_switch", "trend", "last return", box=None,
                            pad_edge=False)

@@ -314,7 +314,8 @@ class WorkerLoop:
         returns = wire.encode_returns(self.ident, collected.seq, collected.rollout.version, collected.slots,
                                       collected.task_ids, collected.returns, collected.summary,
                                       {"dropped": self.drops.total, "rollout_bytes": len(data), **timing,
-                                       **{f"dropped.{k}": v for k, v in self.drops.counts.items()}})
+                                       **{f"dropped.{k}": v for k, v in self.drops.counts.items()}},
+                                      crash_rates=collected.crash_rates)
         t1 = time.perf_counter()
         if len(data) > self.limits.max_bytes:  # the learner would drop it unread
             self.log.error("rollout %d is %d bytes (%.1f MiB), more than cluster.max_message_mb (%d bytes): not "

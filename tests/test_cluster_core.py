@@ -181,6 +181,22 @@ def test_task_manager_switches_and_pushes(tmp_path):
     assert stranger[0].full and len(stranger[0].slots) == 2 and tm.workers["z"] == stranger[0].slots
 
 
+def test_task_manager_replays_the_tracks_a_worker_crashed_on(tmp_path):
+    tm = TaskManagerCore(config("tasks.switching.rule=random", "tasks.switching.random.p=1.0",
+                                "tasks.switching.min_length=0", "tasks.replay.p=1.0"), tmp_path, log=lambda *a: None)
+    a = tm.hello("a", 2)
+    crashed = a.tracks[0].name
+    msg = M.decode_returns(M.encode_returns("a", 0, 0, a.slots, a.task_ids, [1.0, 1.0], crash_rates=[0.01, 0.0]))
+    (push,) = tm.returns(msg)
+    # slot 0's track (10 crashes per 1000 env-steps) came back; slot 1's (none) did not
+    assert push.tracks[0].name == crashed and push.tracks[1].name not in {t.name for t in a.tracks}
+    assert tm.tasks.replay.stats()["replayed"] == 1 and tm.status()["replay"]["replayed"] == 1
+    # a worker that sends no crash rates still switches, and offers nothing to replay
+    (push2,) = tm.returns(returns("a", 0, push, [1.0, 1.0]))
+    assert tm.tasks.replay.stats()["offered"] == 2 and len(push2.slots) == 2
+    tm.close()
+
+
 def test_task_manager_state_survives_a_restart(tmp_path):
     cfg = config()
     tm = TaskManagerCore(cfg, tmp_path, log=lambda *a: None)

@@ -145,6 +145,9 @@ def test_assign_returns_hello_config_status_checkpoint_round_trip():
     assert np.allclose(a.tracks[0].positions, track.positions) and a.tracks[1].name == track.name
     r = M.decode_returns(M.encode_returns("w1", 2, 9, [0, 1], [5, 6], [1.25, -3.0], {"episodes": 2}, {"dropped": 0}))
     assert r.values.tolist() == [1.25, -3.0] and r.version == 9 and r.episodes == {"episodes": 2.0}
+    assert r.crash_rates is None  # optional: a worker may send none
+    r = M.decode_returns(M.encode_returns("w1", 2, 9, [0, 1], [5, 6], [1.25, -3.0], crash_rates=[0.01, 0.0]))
+    assert r.crash_rates.tolist() == [0.01, 0.0]
     assert M.decode_hello(M.encode_hello("w1", 64)) == ("w1", 64)
     from agileflight.config import to_dict
 
@@ -279,6 +282,9 @@ def test_bad_weights_assign_returns_hello_rejected():
     ret = M.encode_returns("w1", 0, 0, [0, 1], [0, 1], [1.0, 2.0])
     rejects("nonfinite", mutate(ret, lambda m: m.update(values=arr(np.array([1.0, np.nan])))), M.decode_returns)
     rejects("shape", mutate(ret, lambda m: m.update(task_ids=arr(np.array([0], np.int64)))), M.decode_returns)
+    rejects("shape", mutate(ret, lambda m: m.update(crash_rates=arr(np.array([0.0])))), M.decode_returns)
+    rejects("range", mutate(ret, lambda m: m.update(crash_rates=arr(np.array([0.0, -0.1])))), M.decode_returns)
+    rejects("range", mutate(ret, lambda m: m.update(crash_rates=arr(np.array([0.0, 1.5])))), M.decode_returns)
     rejects("range", M.encode_hello("w1", 0), M.decode_hello)
     rejects("field", M.encode_config("r", {"num_envs": "many"}, "e"), M.decode_config)
     rejects("field", M.encode_config("r", {"no_such_key": 1}, "e"), M.decode_config)

@@ -75,6 +75,7 @@ class Collected:
     episodes: EpisodeStats  # the episodes that finished in it
     summary: dict  # counts over the rollout
     collect_s: float
+    crash_rates: np.ndarray  # [N] float64 crashes per env-step per slot (failed-track replay ranks by it)
 
 
 # What a worker does next (ActorCore.wait_decision)
@@ -288,4 +289,4 @@ class ActorCore:
                    "laps": float(sum(stats.laps)), "gates": float(sum(stats.gates)),
                    "return_sum": float(sum(stats.returns))}
         return Collected(rollout, self.seq, self.slots.copy(), task_ids, returns, stats, summary,
-                         time.perf_counter() - t0)
+                         time.perf_counter() - t0, rollout.terminated.to(torch.float64).mean(0).numpy())

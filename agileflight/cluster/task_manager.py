@@ -48,7 +48,7 @@ def make_cluster_taskset(cfg: TrainConfig, log_path: Path | None) -> TaskSet:
     # make_taskset's seeds: TaskSet.from_config draws with the switching rule's seed
     # (generated tracks), TaskSet.fixed with 0 (fixed tracks never switch)
     seed = cfg.tasks.switching.seed if cfg.tasks.generator else 0
-    return TaskSet(0, base.rule_factory, base.source, rng_seed=seed, log_path=log_path)
+    return TaskSet(0, base.rule_factory, base.source, rng_seed=seed, log_path=log_path, replay=base.replay.cfg)
 
 
 @dataclasses.dataclass
@@ -206,7 +206,10 @@ class TaskManagerCore:
         ids = {s: int(t) for s, t in zip(slots, msg.task_ids.tolist())}
         for s, v in values.items():
             self.last_return[s] = v
-        switched = self.tasks.step(msg.version, values, task_ids=ids)
+        crashes = None if msg.crash_rates is None else dict(zip(slots, msg.crash_rates.tolist()))
+        if crashes is None and self.tasks.replay.enabled:  # a worker that sends none: no value for replay
+            crashes = {}
+        switched = self.tasks.step(msg.version, values, task_ids=ids, crash_rates=crashes)
         self._dirty = True
         if not switched:
             return []
@@ -257,6 +260,7 @@ class TaskManagerCore:
             "tasks_seen": stats["tasks_seen"], "tracks_generated": stats["tracks_generated"],
             "stale_returns": stats["stale_returns"], "ignored_returns": stats["ignored_returns"],
             "p_switch": stats["p_switch"], "source": stats["source"], "slots": slots,
+            **({"replay": stats["replay"]} if "replay" in stats else {}),
             "workers": {worker: {"slots": list(held), "alive": worker in self.live,
                                  "last_contact_s": now - self.last_contact.get(worker, self.started),
                                  **{k: v for k, v in self.worker_info.get(worker, {}).items() if k != "last"}}

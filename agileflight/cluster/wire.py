@@ -489,23 +489,28 @@ class ReturnsMessage:
     values: np.ndarray  # [N] float64: each slot's cumulative reward over the rollout
     episodes: dict  # counts over the rollout: episodes, success, crashed, laps, gates (floats)
     stats: dict  # the worker's own counters (dropped messages, timings)
+    crash_rates: np.ndarray | None = None  # [N] float64 crashes per env-step (optional)
 
 
 def encode_returns(worker: str, seq: int, version: int, slots, task_ids, values,
-                   episodes: Mapping[str, float] | None = None, stats: Mapping[str, float] | None = None) -> bytes:
-    return pack("returns/1", {
+                   episodes: Mapping[str, float] | None = None, stats: Mapping[str, float] | None = None,
+                   crash_rates=None) -> bytes:
+    msg = {
         "worker": worker, "seq": int(seq), "version": int(version),
         "slots": _array(_np(slots).astype(np.int64)), "task_ids": _array(_np(task_ids).astype(np.int64)),
         "values": _array(_np(values).astype(np.float64)),
         "episodes": {str(k): float(v) for k, v in (episodes or {}).items()},
         "stats": {str(k): float(v) for k, v in (stats or {}).items()},
-    })
+    }
+    if crash_rates is not None:
+        msg["crash_rates"] = _array(_np(crash_rates).astype(np.float64))
+    return pack("returns/1", msg)
 
 
 def decode_returns(data: bytes, limits: Limits | None = None) -> ReturnsMessage:
     limits = limits or Limits()
     m = unpack(data, "returns/1", limits)
-    _fields(m, ("worker", "seq", "version", "slots", "task_ids", "values", "episodes", "stats"))
+    _fields(m, ("worker", "seq", "version", "slots", "task_ids", "values", "episodes", "stats"), ("crash_rates",))
     worker = check_name(m["worker"])
     slots = _get_array(m, "slots", ("int64",), 1)
     N = slots.shape[0]
@@ -518,8 +523,15 @@ def decode_returns(data: bytes, limits: Limits | None = None) -> ReturnsMessage:
     _shape(task_ids, "task_ids", (N,))
     values = _get_array(m, "values", ("float64",), 1, max_abs=1e9)
     _shape(values, "values", (N,))
+    crash_rates = None
+    if "crash_rates" in m:
+        crash_rates = _get_array(m, "crash_rates", ("float64",), 1, max_abs=1.0)
+        _shape(crash_rates, "crash_rates", (N,))
+        if (crash_rates < 0).any():
+            raise MessageError("range", "crash_rates: a rate is below 0")
     return ReturnsMessage(worker, _int(m, "seq"), _int(m, "version"), slots, task_ids, values,
-                          _decode_floats(_map(m, "episodes"), "episodes"), _decode_floats(_map(m, "stats"), "stats"))
+                          _decode_floats(_map(m, "episodes"), "episodes"), _decode_floats(_map(m, "stats"), "stats"),
+                          crash_rates)
 
 
 # ------------------------------------------------------------------------------ weights

@@ -164,10 +164,11 @@ class EaP:
         self.outcomes.add(info, terminated)
 
     def step(self, iteration: int, slot_returns=None, task_ids=None,
-             evaluation: EnvEvaluation | None = None) -> dict[int, Track]:
+             evaluation: EnvEvaluation | None = None, crash_rates=None) -> dict[int, Track]:
         """At a due iteration: pay the last moves with the ranking reward of the results since
         (`evaluation`, or those gathered by `record`), update the environment policy, then move
-        the gates. Returns {slot: new layout} for the environments whose layout changed."""
+        the gates. Returns {slot: new layout} for the environments whose layout changed. The
+        returns and crash_rates are not used: the ranking reward is what moves the gates."""
         self.iteration = int(iteration)
         if not self.due(iteration):
             return {}

@@ -84,9 +84,10 @@ class SequentialTasks:
         return list(self.current_tracks().values())
 
     def step(self, iteration: int, slot_returns: np.ndarray | Mapping[int, float] | None = None,
-             task_ids=None, env_steps: int | None = None) -> dict[int, Track]:
+             task_ids=None, env_steps: int | None = None, crash_rates=None) -> dict[int, Track]:
         """Count one rollout (or take the trainer's `env_steps`); {slot: track} for every slot
-        when the track changes, else {}. The returns are not used: the schedule is fixed."""
+        when the track changes, else {}. The returns and crash_rates are not used: the
+        schedule is fixed."""
         if slot_returns is not None and not isinstance(slot_returns, Mapping):
             n = len(np.asarray(slot_returns).reshape(-1))
             if n != self.num_slots:

@@ -4,7 +4,9 @@ This is the logic of Algorithm 1's inner loop, as the task manager (or the in-pr
 trainer) runs it. Each active slot holds one track, a flatness rule fed with the slot's
 cumulative rollout reward once per policy iteration, and a task id. Per value: p_switch from
 the rule, one Bernoulli draw, and on a switch a new track from the source (a `TrackPool` kept
-full in the background, so no iteration waits for generation) and a fresh stream.
+full in the background, so no iteration waits for generation) and a fresh stream. With
+`replay` (agileflight/curriculum/replay.py), tracks switched out while the slot still crashed
+on them may come back as later new tracks.
 
 Slots are numbered; `release()` frees some (a worker left) and `assign(n)` fills free ones
 first, then new numbers. A free slot keeps nothing. The whole state is plain JSON
@@ -14,7 +16,8 @@ from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Mapping, Protocol, Sequence
 
@@ -23,6 +26,7 @@ import numpy as np
 from agileflight.curriculum.flatness import FlatnessRule, NeverSwitch, SwitchingConfig
 from agileflight.curriculum.flatness import rule_factory as config_rule_factory
 from agileflight.curriculum.pool import FixedTracks
+from agileflight.curriculum.replay import FailedTracks, ReplayConfig
 from agileflight.tracks.io import track_from_dict, track_to_dict
 from agileflight.tracks.track import Track
 from agileflight.curriculum.events import append_event
@@ -47,6 +51,8 @@ class _Slot:
     track: Track | None = None
     task_id: int = -1
     assigned_at: int = 0   # iteration the current track was assigned
+    crash_rates: deque = field(default_factory=deque)  # crashes per env-step, the track's last values
+    replays: int = 0       # times the current track has been replayed
 
 
 class TaskSet:
@@ -55,10 +61,12 @@ class TaskSet:
     rule_factory() makes a fresh flatness rule for a slot; source.get() a new track; the
     Bernoulli draws use numpy's PCG64 seeded with rng_seed. Slots 0..num_slots-1 are active
     from the start and get their tracks on the first `initial_tracks()` (or `step()`).
+    `replay` (p > 0) turns on failed-track replay; step() then needs each slot's crash rate.
     """
 
     def __init__(self, num_slots: int, rule_factory: Callable[[], FlatnessRule], pool: TrackSource,
-                 rng_seed: int = 0, log_path: str | Path | None = None) -> None:
+                 rng_seed: int = 0, log_path: str | Path | None = None,
+                 replay: ReplayConfig | None = None) -> None:
         if num_slots < 0:
             raise ValueError(f"num_slots must be >= 0, got {num_slots}")
         self.rule_factory = rule_factory
@@ -66,6 +74,7 @@ class TaskSet:
         self.rng = np.random.Generator(np.random.PCG64(rng_seed))
         self.log_path = None if log_path is None else Path(log_path)
         self._lock = threading.RLock()
+        self.replay = FailedTracks(replay or ReplayConfig())
         self._slots: list[_Slot | None] = [_Slot(rule_factory()) for _ in range(num_slots)]
         self.iteration = 0
         self.switches = 0
@@ -77,8 +86,8 @@ class TaskSet:
     # -- construction helpers -------------------------------------------------------------
     @classmethod
     def from_config(cls, cfg: SwitchingConfig, num_slots: int, pool: TrackSource,
-                    log_path: str | Path | None = None) -> "TaskSet":
-        return cls(num_slots, config_rule_factory(cfg), pool, rng_seed=cfg.seed, log_path=log_path)
+                    log_path: str | Path | None = None, replay: ReplayConfig | None = None) -> "TaskSet":
+        return cls(num_slots, config_rule_factory(cfg), pool, rng_seed=cfg.seed, log_path=log_path, replay=replay)
 
     @classmethod
     def fixed(cls, tracks: Sequence[Track] | Track, num_slots: int | None = None,
@@ -154,19 +163,25 @@ class TaskSet:
 
     # -- the per-iteration step --------------------------------------------------------------
     def step(self, iteration: int, slot_returns: np.ndarray | Mapping[int, float],
-             task_ids: np.ndarray | Mapping[int, int] | None = None) -> dict[int, Track]:
+             task_ids: np.ndarray | Mapping[int, int] | None = None,
+             crash_rates: np.ndarray | Mapping[int, float] | None = None) -> dict[int, Track]:
         """Feed one value per slot; returns {slot: new track} for the slots that switched.
 
         slot_returns: an array of length `capacity` (NaN: no value for that slot) or a mapping
         {slot: value} for some slots (one worker's). task_ids, if given, says which task each
         value was earned on; values for a task the slot no longer runs are dropped. Slots are
-        processed in increasing order, one Bernoulli draw per accepted value.
+        processed in increasing order, one Bernoulli draw per accepted value. crash_rates, in
+        the same form: each slot's crashes per env-step over the rollout, which replay ranks
+        switched-out tracks by (ignored without replay).
         """
         with self._lock:
             self._fill()
             self.iteration = int(iteration)
             items = self._items(slot_returns, "slot_returns")
             ids = None if task_ids is None else dict(self._items(task_ids, "task_ids"))
+            crashes = {} if crash_rates is None or not self.replay.enabled else dict(self._items(crash_rates, "crash_rates"))
+            if self.replay.enabled and crash_rates is None:
+                raise ValueError("failed-track replay needs each slot's crash rate: pass crash_rates")
             switched: dict[int, Track] = {}
             for i, value in sorted(items):
                 s = self._get(i)
@@ -177,10 +192,19 @@ class TaskSet:
                     self.stale_returns += 1
                     continue
                 p = s.rule.update(value)
+                rate = crashes.get(i, math.nan)
+                if math.isfinite(rate):
+                    s.crash_rates.append(rate)
+                    while len(s.crash_rates) > self.replay.cfg.window:
+                        s.crash_rates.popleft()
                 if self.rng.random() < p:
                     old, length = s.track, s.rule.length
                     self.switches += 1
-                    self._new_task(i, old=old, p=p, length=length)
+                    failed = None
+                    if self.replay.enabled and s.crash_rates:
+                        failed = 1000.0 * float(np.mean(s.crash_rates))
+                        self.replay.offer(old, failed, s.replays)
+                    self._new_task(i, old=old, p=p, length=length, crash_rate=failed)
                     switched[i] = s.track
             return switched
 
@@ -217,6 +241,7 @@ class TaskSet:
                     for i, s in active
                 ],
                 "source": src,
+                **({"replay": self.replay.stats()} if self.replay.enabled else {}),
             }
 
     # -- persistence ----------------------------------------------------------------------------
@@ -231,7 +256,8 @@ class TaskSet:
                     continue
                 slots.append({"track": None if s.track is None else track_to_dict(s.track),
                               "rule": s.rule.state_dict(), "task_id": s.task_id,
-                              "assigned_at": s.assigned_at})
+                              "assigned_at": s.assigned_at, "crash_rates": list(s.crash_rates),
+                              "replays": s.replays})
             return {
                 "version": 1,
                 "slots": slots,
@@ -243,6 +269,7 @@ class TaskSet:
                 "next_task_id": self._next_task_id,
                 "stale_returns": self.stale_returns,
                 "ignored_returns": self.ignored_returns,
+                "replay": self.replay.state_dict(),
             }
 
     def load_state_dict(self, state: Mapping) -> None:
@@ -258,7 +285,8 @@ class TaskSet:
                 rule = self.rule_factory()
                 rule.load_state_dict(d["rule"])
                 track = None if d["track"] is None else track_from_dict(d["track"])
-                slots.append(_Slot(rule, track, int(d["task_id"]), int(d["assigned_at"])))
+                slots.append(_Slot(rule, track, int(d["task_id"]), int(d["assigned_at"]),
+                                   deque(d.get("crash_rates", [])), int(d.get("replays", 0))))
             self._slots = slots
             self.rng.bit_generator.state = state["rng"]
             self.source.load_state_dict(state["source"])
@@ -268,6 +296,8 @@ class TaskSet:
             self._next_task_id = int(state["next_task_id"])
             self.stale_returns = int(state.get("stale_returns", 0))
             self.ignored_returns = int(state.get("ignored_returns", 0))
+            if "replay" in state:  # older checkpoints: an empty buffer
+                self.replay.load_state_dict(state["replay"])
 
     def close(self) -> None:
         """Stop the source's background generator, if it has one."""
@@ -285,17 +315,22 @@ class TaskSet:
                 self._new_task(i)
 
     def _new_task(self, i: int, old: Track | None = None, p: float | None = None,
-                  length: int | None = None) -> None:
+                  length: int | None = None, crash_rate: float | None = None) -> None:
         s = self._slots[i]
-        s.track = self.source.get()
+        replayed = self.replay.draw(self.rng) if self.replay.enabled else None
+        s.track, s.replays = replayed if replayed is not None else (self.source.get(), 0)
+        s.crash_rates.clear()
         s.rule.reset()
         s.task_id = self._next_task_id
         s.assigned_at = self.iteration
         self._next_task_id += 1
         self.tasks_seen += 1
-        self._log({"event": "switch" if old is not None else "assign", "iteration": self.iteration,
-                   "slot": i, "old": None if old is None else old.name, "new": s.track.name,
-                   "p_switch": p, "task_id": s.task_id, "length": length})
+        record = {"event": "switch" if old is not None else "assign", "iteration": self.iteration,
+                  "slot": i, "old": None if old is None else old.name, "new": s.track.name,
+                  "p_switch": p, "task_id": s.task_id, "length": length}
+        if self.replay.enabled:
+            record.update(crash_rate=crash_rate, replays=s.replays)
+        self._log(record)
 
     def _items(self, values, what: str) -> list[tuple[int, float]]:
         if isinstance(values, Mapping):

@@ -7,6 +7,7 @@ from pathlib import Path
 from agileflight.config import ConfigError, apply_overrides, from_dict, load, load_config_data, require
 from agileflight.curriculum.eap import EaPConfig
 from agileflight.curriculum.flatness import SwitchingConfig
+from agileflight.curriculum.replay import ReplayConfig
 from agileflight.envs.racing import EnvConfig
 from agileflight.rl.networks import NetworkConfig
 from agileflight.rl.ppo import PPOConfig
@@ -34,6 +35,9 @@ class TasksConfig:
     seed: int = 0  # first generator seed (training stream)
     testset_seed: int = 0  # the test set whose tracks are never drawn
     switching: SwitchingConfig = field(default_factory=lambda: SwitchingConfig(rule="never"))
+    # failed-track replay (off at p = 0, the paper): tracks switched out while the policy still
+    # crashed on them come back (agileflight/curriculum/replay.py)
+    replay: ReplayConfig = field(default_factory=ReplayConfig)
     # the forgetting experiment: every slot flies sequence[0] for sequence_steps env-steps, then sequence[1], ...
     sequence: list[str] = field(default_factory=list)
     sequence_steps: int = 0
@@ -60,6 +64,8 @@ class TasksConfig:
             require(kind in drawn, f"tasks.generator_overrides.{kind}",
                     f"not a generator this run draws from (it draws: {', '.join(sorted(drawn - {''})) or 'none'})")
             require(isinstance(fields, dict), f"tasks.generator_overrides.{kind}", "expected a mapping field: value")
+        require(self.replay.p == 0 or bool(self.generator), "tasks.replay.p",
+                "replay brings back generated tracks: it needs a generator")
 
 
 @dataclass
@@ -202,6 +208,7 @@ class DistillConfig:
         check_observation(self.env, self.ppo)
         require(not self.tasks.sequence and self.tasks.eap is None, "tasks",
                 "distillation flies fixed or generated tracks (no sequence, no EaP)")
+        require(self.tasks.replay.p == 0, "tasks.replay.p", "failed-track replay is a training option (train), not distill's")
 
 
 def load_distill_config(path: str | Path, overrides: list[str] | None = None) -> DistillConfig:

@@ -40,4 +40,4 @@ def make_taskset(cfg: TrainConfig | DistillConfig, log_path: Path | None):
            else make_generator(t.generator, cfg_path, exclude=test, overrides=overrides.get(t.generator)))
     pool = TrackPool(gen, size=t.pool_size, seed_start=t.seed)
     pool.start()
-    return TaskSet.from_config(t.switching, cfg.num_envs, pool, log_path=log_path)
+    return TaskSet.from_config(t.switching, cfg.num_envs, pool, log_path=log_path, replay=t.replay)

@@ -93,7 +93,8 @@ class Trainer:
                 rollout, obs, self.memory = collect(self.env, self.ppo, obs, cfg.rollout_steps, stats, self.memory, on_step)
                 self.env_steps += rollout.num_steps
                 # Algorithm 1: per-slot switching on the cumulative rollout reward
-                switched = self.tasks.step(self.iteration, rollout.rewards.sum(0).numpy())
+                switched = self.tasks.step(self.iteration, rollout.rewards.sum(0).numpy(),
+                                           crash_rates=rollout.terminated.float().mean(0).numpy())
                 if switched:
                     self.env.set_tracks(list(switched), list(switched.values()))
                     obs = self.env.observation()
