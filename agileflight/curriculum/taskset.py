@@ -194,9 +194,7 @@ class TaskSet:
                 p = s.rule.update(value)
                 rate = crashes.get(i, math.nan)
                 if math.isfinite(rate):
-                    s.crash_rates.append(rate)
-                    while len(s.crash_rates) > self.replay.cfg.window:
-                        s.crash_rates.popleft()
+                    s.crash_rates.append(rate)  # a deque of the window's length: the oldest drops out
                 if self.rng.random() < p:
                     old, length = s.track, s.rule.length
                     self.switches += 1
@@ -286,7 +284,8 @@ class TaskSet:
                 rule.load_state_dict(d["rule"])
                 track = None if d["track"] is None else track_from_dict(d["track"])
                 slots.append(_Slot(rule, track, int(d["task_id"]), int(d["assigned_at"]),
-                                   deque(d.get("crash_rates", [])), int(d.get("replays", 0))))
+                                   deque(d.get("crash_rates", []), maxlen=self.replay.cfg.window),
+                                   int(d.get("replays", 0))))
             self._slots = slots
             self.rng.bit_generator.state = state["rng"]
             self.source.load_state_dict(state["source"])
@@ -319,7 +318,7 @@ class TaskSet:
         s = self._slots[i]
         replayed = self.replay.draw(self.rng) if self.replay.enabled else None
         s.track, s.replays = replayed if replayed is not None else (self.source.get(), 0)
-        s.crash_rates.clear()
+        s.crash_rates = deque(maxlen=self.replay.cfg.window)
         s.rule.reset()
         s.task_id = self._next_task_id
         s.assigned_at = self.iteration
