@@ -372,6 +372,32 @@ G3_TEXT = ("On the test sets it is ahead out of family (64.7 % and 65.5 %, S_pw 
            "gate.")
 
 
+REPLAY_INTRO = ("`generalist_state_replay.yaml` continues the 5·10^8 run of the three together from its 1.792·10^8 "
+                "env-steps (`resume.pt`'s networks and normalizer, a fresh optimizer and task set, learning rate "
+                "2·10^-4) with failed-track replay (docs/switching.md): a track switched out while the policy still "
+                "crashed on it (2 or more crashes per 1000 env-steps over its last 20 iterations) comes back as a "
+                "later new task with probability 0.3, at most 3 times. Its snapshots every 10^7 env-steps were flown on "
+                "the development set (25 runs per track, seed 0; those JSONs are not kept): 84.8 % success (S_pw "
+                "0.1955) after 10^7 env-steps of replay, 78.2 % after 2·10^7, 81.9 % after 3·10^7, 85.1 % after "
+                "4·10^7, 85.4 % (0.1987) after 5·10^7 and 84.3 % after 6·10^7, where the run without replay "
+                "stayed at 67.3-78.4 % from 1.1 to 1.6·10^8 and `models/generalist_state_body_broad_plus/` flies "
+                "80.0 %. The development pick, 5·10^7 env-steps of replay, on the test sets, 25 runs per track, "
+                "seed 0, against the committed model of the three together:")
+
+REPLAY_TEXT = ("The development set's gain did not carry over to the out-of-family test set: in-family the replay "
+               "checkpoint is a little ahead (96.8 % against 96.3 %, all 40 tracks flown), out-of-family it is behind "
+               "(62.3 % against 70.9 %, S_pw 0.1618 against 0.1733, 27 of 40 tracks flown): it lost the published "
+               "layouts (0 % against 20 %) and racing elements (67 % against 76 %). Per track success is all or nothing, so 7 "
+               "development tracks rank such checkpoints by a handful of tracks. Replay stays available "
+               "(`tasks.replay`, off by default); it replaces no committed model.")
+
+REPLAY_ROWS = (
+    ("the three together: `models/generalist_state_body_broad_plus/` (7·10^7)",
+     ROOT / "models" / "generalist_state_body_broad_plus", "eval_testset"),
+    ("with replay: `generalist_state_replay.yaml`, 5·10^7 env-steps after 1.792·10^8 (development pick)",
+     ROOT / "docs" / "ablation_replay", "eval_step_0050M_testset"))
+
+
 def steps_label(millions: int) -> str:
     """Env-steps given in millions as the tables write them: 4·10^7, 10^8, 1.2·10^8."""
     exp = len(str(millions)) + 5
@@ -420,6 +446,9 @@ def plus_runs() -> list[str]:
         ("three gates, final (5·10^7)", g3 / "eval_final_dev7.json")])
     if dev:
         lines += ["", "On the development set:", "", DEV_SET, "", *dev, "", DEV_TEXT]
+    replay = stage_table(REPLAY_ROWS)
+    if replay:
+        lines += ["", "### Failed-track replay", "", REPLAY_INTRO, "", *replay, "", REPLAY_TEXT]
     return lines
 
 
