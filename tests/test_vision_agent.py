@@ -200,6 +200,22 @@ def test_distilled_and_ppo_vision_checkpoints_fly_in_eval(tmp_path):
     assert json.loads(out.read_text())["runs"] == 2
 
 
+def test_the_regression_rate_falls_linearly_to_lr_final(tmp_path):
+    assert DAggerConfig(lr=3e-4).lr_at(0.7) == 3e-4  # no lr_final: constant
+    cfg = DAggerConfig(lr=4e-4, lr_final=1e-4)
+    assert [cfg.lr_at(p) for p in (0.0, 0.5, 1.0, 2.0)] == pytest.approx([4e-4, 2.5e-4, 1e-4, 1e-4])
+    with pytest.raises(ValueError, match="dagger.lr_final"):
+        DAggerConfig(lr=1e-4, lr_final=2e-4)
+    run = tiny_distillation(tmp_path, total_env_steps=160)
+    run.dagger.lr, run.dagger.lr_final = 4e-4, 0.0
+    d = Distiller(run, runs_dir=tmp_path, quiet=True)
+    d.train()
+    rows = [json.loads(s) for s in (tmp_path / "student" / "metrics.jsonl").read_text().splitlines()]
+    # each iteration's rate is the one at the env-steps done after its flight
+    assert [r["lr"] for r in rows] == pytest.approx([3e-4, 2e-4, 1e-4, 0.0])
+    assert d.student.optimizer.param_groups[0]["lr"] == 0.0
+
+
 def test_distillation_validates_the_student_and_keeps_its_best(tmp_path):
     cfg = tiny_distillation(tmp_path, total_env_steps=80,
                             validation=ValidationConfig(every=1, tracks=["oval"], runs=1, steps=20))

@@ -159,6 +159,9 @@ class DAggerConfig:
     gradient_steps: int = 100  # minibatches per iteration, drawn uniformly from the dataset
     minibatch: int = 512
     lr: float = 3e-4
+    # None: lr throughout; else lr falls linearly to lr_final over the run's env-steps: the
+    # student's quality swings from one iteration to the next at a constant rate
+    lr_final: float | None = None
     max_grad_norm: float = 1.0
     # the regression's forward and backward in bfloat16 (torch.autocast; the weights, the
     # optimizer and the loss stay float32): 1.5-2x faster on CPUs with AMX or AVX-512 BF16
@@ -170,10 +173,17 @@ class DAggerConfig:
         require(self.replay_iterations >= 1, "dagger.replay_iterations", "must be >= 1")
         require(self.gradient_steps >= 1 and self.minibatch >= 1, "dagger.gradient_steps", "steps and minibatch must be >= 1")
         require(self.lr > 0, "dagger.lr", "must be positive")
+        require(self.lr_final is None or 0 <= self.lr_final <= self.lr, "dagger.lr_final", "must be in [0, lr] (or null)")
 
     def beta(self, iteration: int) -> float:
         """The teacher's share of the flown actions in iteration `iteration` (0-based)."""
         return max(self.beta_min, self.beta_start * self.beta_decay ** iteration)
+
+    def lr_at(self, progress: float) -> float:
+        """The regression's learning rate at `progress` (env-steps done / total, in [0, 1])."""
+        if self.lr_final is None:
+            return self.lr
+        return self.lr + (self.lr_final - self.lr) * min(max(progress, 0.0), 1.0)
 
 
 @dataclass

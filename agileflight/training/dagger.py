@@ -113,13 +113,15 @@ def imitation_loss(student: PPO, s: Samples, chunk: int = 2048) -> float:
     return total / max(len(s) * s.labels.shape[1], 1)
 
 
-def regress(student: PPO, replay: Replay, cfg: DAggerConfig, gen: torch.Generator) -> float:
-    """`gradient_steps` Adam steps of the MSE on the mean action, minibatches drawn uniformly
-    from the dataset; returns the mean minibatch loss. The student's own optimizer takes the
-    steps (its critic gets no gradient), so that its checkpoint is a training checkpoint."""
+def regress(student: PPO, replay: Replay, cfg: DAggerConfig, gen: torch.Generator, lr: float | None = None) -> float:
+    """`gradient_steps` Adam steps of the MSE on the mean action at rate `lr` (None: cfg.lr),
+    minibatches drawn uniformly from the dataset; returns the mean minibatch loss. The
+    student's own optimizer takes the steps (its critic gets no gradient), so that its
+    checkpoint is a training checkpoint."""
+    lr = cfg.lr if lr is None else lr
     actor_params = list(student.actor.parameters())
     for g in student.optimizer.param_groups:
-        g["lr"] = cfg.lr
+        g["lr"] = lr
     total = 0.0
     for _ in range(cfg.gradient_steps):
         batch = replay.sample(min(cfg.minibatch, len(replay)), gen)
@@ -131,5 +133,5 @@ def regress(student: PPO, replay: Replay, cfg: DAggerConfig, gen: torch.Generato
         nn.utils.clip_grad_norm_(actor_params, cfg.max_grad_norm)
         student.optimizer.step()
         total += float(loss.detach())
-    student.lr = cfg.lr
+    student.lr = lr
     return total / cfg.gradient_steps

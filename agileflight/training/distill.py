@@ -102,14 +102,15 @@ class Distiller:
         pick = torch.randperm(len(new), generator=self.gen)[:_LOSS_SAMPLES]
         probe = Samples(new.images[pick], new.obs[pick], new.labels[pick])
         before = imitation_loss(self.student, probe)
-        train_loss = regress(self.student, self.replay, cfg.dagger, self.gen)
+        lr = cfg.dagger.lr_at(self.env_steps / cfg.total_env_steps)
+        train_loss = regress(self.student, self.replay, cfg.dagger, self.gen, lr)
         after = imitation_loss(self.student, probe)
         self.student.version += 1
         self.iteration += 1
         t2 = time.perf_counter()
         return obs, {"iteration": self.iteration, "env_steps": self.env_steps, "beta": beta,
                      "student_share": student_share, "imitation_loss_before": before,
-                     "imitation_loss_after": after, "train_loss": train_loss, "dataset": len(self.replay),
+                     "imitation_loss_after": after, "train_loss": train_loss, "lr": lr, "dataset": len(self.replay),
                      "collect_s": t1 - t0, "update_s": t2 - t1}
 
     def train(self) -> dict:
