@@ -133,3 +133,29 @@ def test_plot_adds_validation_panels_and_the_source_of_an_init_from_run(tmp_path
     assert labels == ["in-family", "out-of-family", "in-family", "out-of-family"]
     val = [d for d in drawn if d[3]]
     assert val[0][1] == [5.002] and val[0][2] == [0.2] and val[1][2] == [0.1] and val[3][2] == [0.5]
+
+
+def test_plot_of_a_distillation_draws_its_imitation_and_the_students_share(tmp_path, monkeypatch):
+    from agileflight.viz import curves
+
+    rows = [{"env_steps": 12800 * i, "imitation_loss_before": 0.1 / i, "ep_gates": float(i), "success_rate": 0.0,
+             "student_share": 1 - 0.8 ** i, "lr": 3e-4, "switches": 0, "beta": 0.8 ** i} for i in range(1, 4)]
+    rows += [{"env_steps": 25600, "val_in_s_pw": 0.1, "val_oof_s_pw": 0.05, "val_in_success": 0.4, "val_oof_success": 0.2}]
+    lines = []
+    import matplotlib.axes
+
+    orig = matplotlib.axes.Axes.plot
+
+    def spy(self, x, y, *a, **k):
+        lines.append((self, list(y)))
+        return orig(self, x, y, *a, **k)
+
+    monkeypatch.setattr(matplotlib.axes.Axes, "plot", spy)
+    assert curves.plot_training(rows, tmp_path / "d.png").is_file()
+    drawn = {}
+    for ax, y in lines:  # titles are set after the lines: read them once drawn
+        drawn.setdefault(ax.get_title(), y)
+    assert drawn["imitation loss on new states"] == pytest.approx([0.1, 0.05, 0.1 / 3])
+    assert drawn["share flown by the student"] == pytest.approx([0.2, 0.36, 0.488])
+    assert drawn["validation S_pw"] == [0.1]
+    assert "episode return" not in drawn

@@ -10,6 +10,10 @@ from agileflight.config import ConfigError
 PANELS = [("ep_return", "episode return"), ("ep_gates", "gates per episode"),
           ("success_rate", "success rate (training episodes)"), ("lap_time_best", "best lap [s]"),
           ("action_std", "action std"), ("switches", "task switches")]
+# a distillation (agileflight distill) logs the imitation instead of returns
+DISTILL_PANELS = [("imitation_loss_before", "imitation loss on new states"), ("ep_gates", "gates per episode"),
+                  ("success_rate", "success rate (training episodes)"), ("student_share", "share flown by the student"),
+                  ("lr", "regression learning rate"), ("switches", "task switches")]
 
 
 def metrics_path(run: str | Path, runs_dir: str | Path = "runs") -> Path:
@@ -48,8 +52,9 @@ VALIDATION = [("s_pw", "validation S_pw"), ("success", "validation success rate"
 
 
 def plot_training(rows: list[dict], out: str | Path, title: str = "") -> Path:
-    """Six panels over env-steps: return, gates, success, best lap, action std, task switches;
-    with validation records a third row of validation S_pw and success, in-family and
+    """Six panels over env-steps: return, gates, success, best lap, action std, task switches
+    (for a distillation: imitation loss, gates, success, the student's share, learning rate,
+    task switches); with validation records a third row of validation S_pw and success, in-family and
     out-of-family. A run started with --init-from is drawn over the source's env-steps too."""
     import matplotlib
 
@@ -57,12 +62,14 @@ def plot_training(rows: list[dict], out: str | Path, title: str = "") -> Path:
     import matplotlib.pyplot as plt
 
     offset = next((r.get("init_from_env_steps", 0) for r in rows if "init_from" in r), 0)
-    train = [r for r in rows if "ep_return" in r]
+    distill = any("imitation_loss_before" in r for r in rows)
+    panels = DISTILL_PANELS if distill else PANELS
+    train = [r for r in rows if ("imitation_loss_before" if distill else "ep_return") in r]
     val = [r for r in rows if "val_in_s_pw" in r]
     x = [(r["env_steps"] + offset) / 1e6 for r in train]
     xlabel = "env-steps [M]" + (f" (this run from {offset / 1e6:.1f}M, --init-from)" if offset else "")
     fig, axes = plt.subplots(3 if val else 2, 3, figsize=(12, 9 if val else 6), dpi=110)
-    for ax, (key, name) in zip(axes.flat, PANELS):
+    for ax, (key, name) in zip(axes.flat, panels):
         ax.plot(x, [_value(r, key) for r in train], lw=1)
         ax.set_title(name, fontsize=9)
     if val:
