@@ -291,3 +291,23 @@ def test_sigterm_ends_a_distillation_after_its_iteration_with_the_checkpoint_sav
     assert d.stopped and d.iteration == 1 and d.env_steps == 40
     assert load_checkpoint(d.store.path("latest"))["iteration"] == 1
     assert signal.getsignal(signal.SIGTERM) is before  # the handler is the run's only
+
+
+def test_render_draws_a_vision_checkpoints_own_camera_unless_told(tmp_path, monkeypatch):
+    from agileflight.render import onboard
+    from agileflight.render.camera import CameraConfig
+    from agileflight.render.gates import GateImageConfig
+
+    env_cfg = EnvConfig(observation="vision", image=GateImageConfig(camera=CameraConfig(hfov_deg=120.0), gates=2))
+    ppo = make_ppo(VISION_PPO, env_cfg)
+    ckpt = tmp_path / "vision.pt"
+    torch.save({"ppo": ppo.state_dict(), "config": {"env": to_dict(env_cfg), "ppo": to_dict(VISION_PPO)}}, ckpt)
+    seen = []
+    monkeypatch.setattr(onboard, "write_strip", lambda flight, cfg, out, count: seen.append(cfg) or out)
+    args = ["render", "--checkpoint", str(ckpt), "--track", "splits", "--out", str(tmp_path / "s.png"),
+            "--max-steps", "5", "-q"]
+    assert main(args) == 0
+    assert seen[-1].camera.hfov_deg == 120.0 and seen[-1].gates == 2
+    (tmp_path / "cam.yaml").write_text("hfov_deg: 70.0\n")
+    assert main(args + ["--camera", str(tmp_path / "cam.yaml"), "--gates", "3"]) == 0
+    assert seen[-1].camera.hfov_deg == 70.0 and seen[-1].gates == 3

@@ -23,9 +23,15 @@ def _render(args) -> int:
     tracks = resolve_tracks([args.track])
     if len(tracks) != 1:
         raise ConfigError(f"--track {args.track}: names {len(tracks)} tracks; give one")
-    cam = load_camera(args.camera or config_path("cameras", "default.yaml"))
-    cfg = GateImageConfig(camera=cam, gates=args.gates)
     policy = load_policy(args.checkpoint, args.device)
+    # by default a vision policy's own image (camera, gates drawn): what it flew on
+    if policy.env_cfg.observation == "vision":
+        own = policy.env_cfg.image
+    else:
+        own = GateImageConfig(camera=load_camera(config_path("cameras", "default.yaml")))
+    gates = args.gates or own.gates
+    cfg = GateImageConfig(camera=load_camera(args.camera) if args.camera else own.camera, gates=gates,
+                          levels=own.levels if gates == own.gates else [])
     with progress(args.quiet) as bar:
         task = bar.add_task(f"flying {tracks[0].name}, control steps", total=args.max_steps)
         flight = fly(policy, tracks[0], max_steps=args.max_steps, laps=args.laps, tick=lambda: bar.advance(task))
@@ -57,8 +63,10 @@ def register(sub) -> None:
     p.add_argument("--checkpoint", required=True, help="a checkpoint file (.pt) from train or pull")
     p.add_argument("--track", required=True, help="a library name (splits) or a track YAML file")
     p.add_argument("--out", required=True, help="the picture to write: .gif (animation) or .png (strip)")
-    p.add_argument("--camera", help="camera YAML (default: configs/cameras/default.yaml)")
-    p.add_argument("--gates", type=at_least(1), default=3, help="upcoming gates drawn, the next brightest (default 3)")
+    p.add_argument("--camera", help="camera YAML (default: a vision checkpoint's own camera, else "
+                   "configs/cameras/default.yaml)")
+    p.add_argument("--gates", type=at_least(1), help="upcoming gates drawn, the next brightest (default: a vision "
+                   "checkpoint's own, else 3)")
     p.add_argument("--frames", type=at_least(1), default=6, help="moments in a .png strip (default 6)")
     p.add_argument("--max-steps", type=at_least(1), default=1000, help="control steps at most (default 1000 = 20 s)")
     p.add_argument("--laps", type=at_least(0), default=1, help="stop after this many laps; 0 flies all of --max-steps "
