@@ -245,6 +245,11 @@ def test_a_resumed_distillation_continues_the_student_the_slots_and_the_counters
     assert torch.equal(again.env.observation(), saved["obs"]) and torch.equal(again.env.image, first.env.image)
     assert len(again.replay) == 0  # the dataset refills after a resume
     again.train()
+    rows = [json.loads(s) for s in (tmp_path / "student" / "metrics.jsonl").read_text().splitlines()]
+    # the first record after the resume rates the env-steps of this process only
+    last = rows[-1]
+    assert last["env_steps"] == 80 and last["env_steps_per_s"] * (last["collect_s"] + last["update_s"]) < 41
+    again.train()
     assert again.env_steps == 80 and again.iteration == 2
 
 

@@ -119,7 +119,7 @@ class Distiller:
         obs = self.env.observation() if self._env_restored else self.env.reset()
         stats = EpisodeStats()
         metrics = MetricsLog(self.dir, tensorboard=False)
-        last_log, steps_at_log = time.time(), 0
+        last_log, steps_at_log = time.time(), self.env_steps  # a resumed run counts from its checkpoint
         summary: dict = {}
         stop = GracefulStop.install()  # SIGTERM: finish this iteration, save, return
         try:
