@@ -159,3 +159,18 @@ def test_the_trainer_feeds_crash_rates_and_replays(tmp_path, monkeypatch):
     assert [l["crash_rate"] for l in sw] == pytest.approx([1000.0 * float(x) for rates in fed for x in rates])
     # every track was kept (min_crash_rate 0), so every new task after the first switch is a replay
     assert all(l["replays"] >= 1 for l in sw) and t.tasks.replay.stats()["replayed"] == 12
+
+
+def test_a_rollouts_crash_rates_are_crashes_per_env_step_per_slot():
+    import torch
+
+    from agileflight.rl.ppo import Rollout
+
+    T, N = 4, 3
+    terminated = torch.zeros(T, N, dtype=torch.bool)
+    terminated[0, 0] = terminated[2, 0] = terminated[3, 2] = True
+    z = torch.zeros
+    r = Rollout(z(T, N, 2), z(T, N, 1), z(T, N), z(T, N), terminated, z(T, N, dtype=torch.bool), z(N, 2),
+                z(0, dtype=torch.long), z(0, dtype=torch.long), z(0, 2), version=0)
+    rates = r.crash_rates()
+    assert rates.dtype == np.float64 and rates.tolist() == [0.5, 0.0, 0.25]

@@ -289,4 +289,4 @@ class ActorCore:
                    "laps": float(sum(stats.laps)), "gates": float(sum(stats.gates)),
                    "return_sum": float(sum(stats.returns))}
         return Collected(rollout, self.seq, self.slots.copy(), task_ids, returns, stats, summary,
-                         time.perf_counter() - t0, rollout.terminated.to(torch.float64).mean(0).numpy())
+                         time.perf_counter() - t0, rollout.crash_rates())

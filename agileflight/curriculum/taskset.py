@@ -179,9 +179,9 @@ class TaskSet:
             self.iteration = int(iteration)
             items = self._items(slot_returns, "slot_returns")
             ids = None if task_ids is None else dict(self._items(task_ids, "task_ids"))
-            crashes = {} if crash_rates is None or not self.replay.enabled else dict(self._items(crash_rates, "crash_rates"))
             if self.replay.enabled and crash_rates is None:
                 raise ValueError("failed-track replay needs each slot's crash rate: pass crash_rates")
+            crashes = dict(self._items(crash_rates, "crash_rates")) if self.replay.enabled else {}
             switched: dict[int, Track] = {}
             for i, value in sorted(items):
                 s = self._get(i)

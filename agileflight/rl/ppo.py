@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -93,6 +94,11 @@ class Rollout:
     @property
     def num_steps(self) -> int:
         return self.obs.shape[0] * self.obs.shape[1]
+
+    def crash_rates(self) -> np.ndarray:
+        """[N] float64: each slot's crashes per env-step over the rollout (failed-track replay
+        ranks the tracks it switches out by them)."""
+        return self.terminated.to(torch.float64).mean(0).cpu().numpy()
 
     @staticmethod
     def cat(rollouts: list["Rollout"]) -> "Rollout":

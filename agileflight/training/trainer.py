@@ -94,7 +94,7 @@ class Trainer:
                 self.env_steps += rollout.num_steps
                 # Algorithm 1: per-slot switching on the cumulative rollout reward
                 switched = self.tasks.step(self.iteration, rollout.rewards.sum(0).numpy(),
-                                           crash_rates=rollout.terminated.float().mean(0).numpy())
+                                           crash_rates=rollout.crash_rates())
                 if switched:
                     self.env.set_tracks(list(switched), list(switched.values()))
                     obs = self.env.observation()
