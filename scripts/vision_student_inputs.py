@@ -1,12 +1,14 @@
-"""What a vision student needs to imitate a state teacher: measured on the teacher's own flight.
+"""What a vision student needs to imitate a state teacher: measured on the teacher's own flight,
+or with --student on a distilled student's own flight (labelled by the teacher).
 
-Flies the teacher alone (DAgger's beta = 1) on the distillation config's training tracks and
-reports:
+Flies the teacher alone (DAgger's beta = 1; with --student, that student alone: beta = 0) on
+the distillation config's training tracks and reports:
 - how often the next gate (grey level 255) and any gate is in the onboard image, per
   horizontal field of view;
 - how well an MLP predicts the teacher's labels from subsets of its observation (R~ v w;
-  with the previous action; with the gate vectors; all 40 values): the information each
-  input carries, on held-out samples;
+  with the previous action; with the next gate's centre or the gate vectors; all 40 values):
+  the information each input carries, on held-out samples; with --student, that student's
+  own error on the same held-out samples beside them;
 - with --cnn-steps, the CNN student regressed offline on the images with and without the
   previous action (held-out MSE);
 - with --bc-tracks, that student (with the previous action) flown on in-family test tracks:
@@ -14,6 +16,9 @@ reports:
 
     python scripts/vision_student_inputs.py --teacher models/generalist_state/model.pt \\
         --hfov 90 120 --cnn-steps 1500 --bc-tracks 12 --json docs/vision_student_inputs.json
+    python scripts/vision_student_inputs.py --config configs/experiments/generalist_vision.yaml \\
+        --teacher models/generalist_vision/teacher.pt --student models/generalist_vision/model.pt \\
+        --hfov 120 --iterations 12 --json docs/vision_student_own_flight.json
 """
 from __future__ import annotations
 
@@ -34,34 +39,49 @@ from agileflight.envs.racing import initial_action  # noqa: E402
 from agileflight.eval.evaluate import Policy, evaluate, make_ppo  # noqa: E402
 from agileflight.tracks.library import resolve_tracks  # noqa: E402
 from agileflight.training.config import load_distill_config  # noqa: E402
-from agileflight.training.dagger import Samples, fly_mixture  # noqa: E402
+from agileflight.eval.evaluate import load_policy  # noqa: E402
+from agileflight.training.dagger import Samples, fly_mixture, imitation_loss  # noqa: E402
 from agileflight.training.distill import Distiller  # noqa: E402
 from agileflight.training.rollout import EpisodeStats  # noqa: E402
 
 CONFIG = ROOT / "configs" / "experiments" / "generalist_vision_distill.yaml"
 INPUTS = {"R v w": list(range(12)), "R v w + previous action": list(range(16)),
           "R v w + gate vectors": list(range(12)) + list(range(16, 40)), "all 40": list(range(40))}
+# fitted after everything else (the figures above keep their random draws): the next gate's
+# centre from the drone, three values appended to the teacher's 40
+CENTRE_INPUT = ("R v w + previous action + next gate centre", list(range(16)) + [40, 41, 42])
 
 
-def teacher_flight(teacher: str, hfov: float, iterations: int, runs_dir: str) -> tuple[Distiller, Samples]:
-    cfg = load_distill_config(CONFIG, [f"teacher={teacher}", f"run=inputs_{hfov:g}", "threads=1",
+def teacher_flight(config: Path, teacher: str, hfov: float, iterations: int, runs_dir: str,
+                   student: str | None = None) -> tuple[Distiller, Samples]:
+    cfg = load_distill_config(config, [f"teacher={teacher}", f"run=inputs_{hfov:g}", "threads=1",
                                        f"env.image.camera.hfov_deg={hfov}", "ppo.network.cnn_previous_action=true"])
     d = Distiller(cfg, runs_dir=runs_dir, quiet=True)
+    if student is not None:
+        d.student.load_state_dict(load_policy(student).ppo.state_dict())
+    beta = 0.0 if student is not None else 1.0
     obs, stats, parts = d.env.reset(), EpisodeStats(), []
     for it in range(iterations):
-        s, obs, rewards, _ = fly_mixture(d.env, d.student, d.teacher, obs, cfg.rollout_steps, 1.0, d.gen, stats)
+        s, obs, rewards, _ = fly_mixture(d.env, d.student, d.teacher, obs, cfg.rollout_steps, beta, d.gen, stats,
+                                         d.teacher_env)
         parts.append(s)
         switched = d.tasks.step(it, rewards.sum(0).numpy())
         if switched:
             d.env.set_tracks(list(switched), list(switched.values()))
             obs = d.env.observation()
     d.tasks.close()
-    return d, Samples(*(torch.cat([getattr(p, k) for p in parts]) for k in ("images", "obs", "labels")))
+    return d, Samples.cat(parts)
 
 
 def split(n: int, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
     perm = torch.randperm(n, generator=gen)
     return perm[: int(0.8 * n)], perm[int(0.8 * n):]
+
+
+def with_centre(x: torch.Tensor, teacher_obs: torch.Tensor) -> torch.Tensor:
+    """The normalized teacher observation `x` with the next gate's centre (standardized) appended."""
+    centre = teacher_obs[:, 16:28].reshape(-1, 4, 3).mean(1)
+    return torch.cat([x, (centre - centre.mean(0)) / (centre.std(0) + 1e-6)], 1)
 
 
 def mlp_fit(x: torch.Tensor, y: torch.Tensor, cols: list[int], gen: torch.Generator, steps: int = 3000) -> float:
@@ -103,7 +123,9 @@ def cnn_fit(d: Distiller, data: Samples, previous_action: bool, steps: int, gen:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--config", default=str(CONFIG), help="the distillation config whose env and tracks are flown")
     p.add_argument("--teacher", default="models/generalist_state/model.pt")
+    p.add_argument("--student", help="a distilled student checkpoint to fly instead of the teacher (beta = 0)")
     p.add_argument("--hfov", type=float, nargs="+", default=[90.0, 120.0], help="fields of view to measure (degrees)")
     p.add_argument("--iterations", type=int, default=10, help="iterations of 128 slots x 100 steps per field of view")
     p.add_argument("--cnn-steps", type=int, default=0, help="offline CNN regression steps (0: skip)")
@@ -113,12 +135,13 @@ def main() -> int:
     args = p.parse_args()
     torch.set_num_threads(1)
     gen = torch.Generator().manual_seed(args.seed)
-    out: dict = {"teacher": args.teacher, "config": str(CONFIG.relative_to(ROOT)), "iterations": args.iterations,
-                 "visible": {}}
+    config = Path(args.config).resolve()
+    out: dict = {"teacher": args.teacher, "student": args.student, "config": str(config.relative_to(ROOT)),
+                 "iterations": args.iterations, "visible": {}}
     with tempfile.TemporaryDirectory() as tmp:
         first = None
         for hfov in args.hfov:
-            d, data = teacher_flight(args.teacher, hfov, args.iterations, tmp)
+            d, data = teacher_flight(config, args.teacher, hfov, args.iterations, tmp, args.student)
             lit = data.images.flatten(1)
             out["visible"][f"{hfov:g}"] = {"samples": len(data), "next_gate": float((lit == 255).any(1).float().mean()),
                                            "any_gate": float((lit > 0).any(1).float().mean())}
@@ -127,11 +150,15 @@ def main() -> int:
             if first is None:
                 first = (hfov, d, data)
         hfov, d, data = first
-        x = d.teacher.norm(data.obs)
+        x = with_centre(d.teacher.norm(data.teacher_obs).float(), data.teacher_obs)  # what the teacher saw
         out["label_variance"] = float(data.labels.var(0).mean())
         out["mlp_mse"] = {name: mlp_fit(x, data.labels, cols, gen) for name, cols in INPUTS.items()}
         print(f"labels: variance {out['label_variance']:.4f}; MLP held-out MSE at hfov {hfov:g}: "
               + ", ".join(f"{k} {v:.4f}" for k, v in out["mlp_mse"].items()), flush=True)
+        if args.student:  # on held-out samples drawn as the MLPs' are
+            _, te = split(len(data), gen)
+            out["student_mse"] = imitation_loss(d.student, data.select(te))
+            print(f"the student on held-out samples: MSE {out['student_mse']:.4f}", flush=True)
         if args.cnn_steps:
             out["cnn_steps"] = args.cnn_steps
             out["cnn_mse"] = {}
@@ -148,6 +175,9 @@ def main() -> int:
                                     "mean_gates": sum(t["mean_gates"] for t in res["tracks"]) / len(res["tracks"])}
                 print(f"BC student on {len(res['tracks'])} test tracks: success {res['success_rate']:.0%}, "
                       f"{out['bc_flight']['mean_gates']:.2f} gates per run", flush=True)
+        name, cols = CENTRE_INPUT
+        out["mlp_mse"][name] = mlp_fit(x, data.labels, cols, gen)
+        print(f"MLP on {name}: held-out MSE {out['mlp_mse'][name]:.4f}", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
         print(f"wrote {args.json}")

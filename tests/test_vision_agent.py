@@ -17,7 +17,7 @@ from agileflight.rl.ppo import PPOConfig
 from agileflight.rl.vision import VisionActor
 from agileflight.tracks.library import resolve_tracks
 from agileflight.training.config import DAggerConfig, DistillConfig, TasksConfig, TrainConfig, ValidationConfig
-from agileflight.training.dagger import Replay, Samples, fly_mixture, imitation_loss, regress
+from agileflight.training.dagger import GateProbe, Replay, Samples, fly_mixture, imitation_loss, regress
 from agileflight.training.distill import Distiller
 from agileflight.training.rollout import EpisodeStats, collect
 from agileflight.training.trainer import Trainer
@@ -116,13 +116,15 @@ def test_ppo_update_on_a_tiny_vision_rollout_trains_the_encoder():
 def test_the_replay_keeps_the_newest_samples_only():
     rep = Replay(5)
     batch = lambda lo, n: Samples(torch.full((n, 2, 2), lo, dtype=torch.uint8), torch.arange(lo, lo + n).float()[:, None],  # noqa: E731
-                                  torch.zeros(n, 4))
+                                  torch.zeros(n, 4), torch.arange(lo, lo + n).float()[:, None] + 0.5)
     rep.add(batch(0, 3))
     rep.add(batch(3, 3))
     assert len(rep) == 5
     assert sorted(rep.gather(torch.arange(5)).obs[:, 0].tolist()) == [1, 2, 3, 4, 5]
     rep.add(batch(10, 7))
     assert sorted(rep.gather(torch.arange(5)).obs[:, 0].tolist()) == [12, 13, 14, 15, 16]
+    kept = rep.gather(torch.arange(5))  # every field of a sample stays with it
+    assert torch.equal(kept.teacher_obs[:, 0], kept.obs[:, 0] + 0.5) and torch.equal(kept.images[:, 0, 0].float(), kept.obs[:, 0] * 0 + 10)
 
 
 def teacher_ppo():
@@ -160,6 +162,32 @@ def test_a_dagger_iteration_lowers_the_imitation_loss_on_its_data():
     assert imitation_loss(student, data) < 0.5 * before
     _, _, _, share = fly_mixture(env, student, teacher, obs, 5, beta=0.0, gen=gen, stats=EpisodeStats())
     assert share == 1.0
+
+
+def test_the_gate_probe_regresses_the_teachers_normalized_gate_vectors_from_the_embedding():
+    torch.manual_seed(0)
+    env = vision_env(4)
+    teacher = teacher_ppo()
+    teacher.norm.update(torch.randn(500, 40) * 3.0 + 1.0)  # statistics that the target must apply
+    student = make_ppo(VISION_PPO, env.cfg)
+    gen = torch.Generator().manual_seed(0)
+    data, *_ = fly_mixture(env, student, teacher, env.reset(), 10, beta=1.0, gen=gen, stats=EpisodeStats())
+    assert torch.equal(data.teacher_obs, data.obs)  # a teacher of the student's own view saw what it saw
+    probe = GateProbe(teacher, VISION_PPO.network.embedding, weight=1.0, lr=1e-3)
+    assert probe.head.out_features == 24
+    assert torch.allclose(probe.target(data.teacher_obs), teacher.norm(data.teacher_obs).float()[:, 16:])
+    replay = Replay(400)
+    replay.add(data)
+    with torch.no_grad():
+        before = float(probe.loss(student.actor.embed(data.images), data.teacher_obs))
+    encoder = [p.detach().clone() for p in student.actor.encoder.parameters()]
+    out = regress(student, replay, DAggerConfig(gradient_steps=60, minibatch=40, lr=1e-3), gen, probe=probe)
+    with torch.no_grad():
+        after = float(probe.loss(student.actor.embed(data.images), data.teacher_obs))
+    assert set(out) == {"train_loss", "probe_loss"} and after < 0.5 * before
+    assert any(not torch.equal(a, b) for a, b in zip(encoder, student.actor.encoder.parameters()))
+    # without a probe the regression reports the action loss alone
+    assert set(regress(student, replay, DAggerConfig(gradient_steps=2, minibatch=8), gen)) == {"train_loss"}
 
 
 def tiny_distillation(tmp_path, gradient_steps: int = 2, teacher_env: EnvConfig | None = None, **kw) -> DistillConfig:
@@ -206,6 +234,8 @@ def test_the_regression_rate_falls_linearly_to_lr_final(tmp_path):
     assert [cfg.lr_at(p) for p in (0.0, 0.5, 1.0, 2.0)] == pytest.approx([4e-4, 2.5e-4, 1e-4, 1e-4])
     with pytest.raises(ValueError, match="dagger.lr_final"):
         DAggerConfig(lr=1e-4, lr_final=2e-4)
+    with pytest.raises(ValueError, match="dagger.probe_weight"):
+        DAggerConfig(probe_weight=-0.1)
     run = tiny_distillation(tmp_path, total_env_steps=160)
     run.dagger.lr, run.dagger.lr_final = 4e-4, 0.0
     d = Distiller(run, runs_dir=tmp_path, quiet=True)
@@ -251,6 +281,20 @@ def test_a_resumed_distillation_continues_the_student_the_slots_and_the_counters
     assert last["env_steps"] == 80 and last["env_steps_per_s"] * (last["collect_s"] + last["update_s"]) < 41
     again.train()
     assert again.env_steps == 80 and again.iteration == 2
+
+
+def test_a_resumed_distillation_keeps_its_gate_probe(tmp_path):
+    cfg = tiny_distillation(tmp_path, total_env_steps=40, checkpoint_every=1)
+    cfg.dagger.probe_weight = 0.5
+    first = Distiller(cfg, runs_dir=tmp_path, quiet=True)
+    first.train()
+    row = json.loads((tmp_path / "student" / "metrics.jsonl").read_text().splitlines()[-1])
+    assert row["probe_loss"] > 0
+    again = Distiller(cfg, runs_dir=tmp_path, quiet=True, resume=True)
+    for k, v in first.probe.head.state_dict().items():
+        assert torch.equal(again.probe.head.state_dict()[k], v)
+    # the student's own checkpoint (what eval reads) has no probe in its networks
+    assert not any("probe" in k for k in load_checkpoint(str(first.store.path("latest")))["ppo"])
 
 
 def test_a_body_frame_teacher_labels_the_states_as_its_own_env_shows_them(tmp_path):

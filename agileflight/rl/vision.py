@@ -61,10 +61,14 @@ class VisionActor(nn.Module):
                              f"got {list(image.shape)}")
         return run_net(self.encoder, image.unsqueeze(1).to(torch.float32) / 255.0, self.bf16)
 
+    def mean_from(self, embedding: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
+        """The mean action of an image's embedding beside the normalized observation's state values."""
+        return run_net(self.head, torch.cat([embedding, obs[:, :self.state_dim]], -1), self.bf16)
+
     def forward(self, obs: torch.Tensor, image: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """obs: the normalized observation [B, D >= state_dim]; image: uint8 [B, H, W]."""
-        x = torch.cat([self.embed(image), obs[:, :self.state_dim]], -1)
-        return run_net(self.head, x, self.bf16), self.log_std.clamp(min=self.min_log_std).expand(obs.shape[0], -1)
+        mean = self.mean_from(self.embed(image), obs)
+        return mean, self.log_std.clamp(min=self.min_log_std).expand(obs.shape[0], -1)
 
     def distribution(self, obs: torch.Tensor, image: torch.Tensor) -> torch.distributions.Normal:
         mean, log_std = self(obs, image)

@@ -163,6 +163,9 @@ class DAggerConfig:
     # student's quality swings from one iteration to the next at a constant rate
     lr_final: float | None = None
     max_grad_norm: float = 1.0
+    # > 0: the student's image embedding also regresses the teacher's normalized gate vectors
+    # through a linear head (dagger.GateProbe), with this weight beside the action loss
+    probe_weight: float = 0.0
     # the regression's forward and backward in bfloat16 (torch.autocast; the weights, the
     # optimizer and the loss stay float32): 1.5-2x faster on CPUs with AMX or AVX-512 BF16
     bf16: bool = False
@@ -173,6 +176,7 @@ class DAggerConfig:
         require(self.replay_iterations >= 1, "dagger.replay_iterations", "must be >= 1")
         require(self.gradient_steps >= 1 and self.minibatch >= 1, "dagger.gradient_steps", "steps and minibatch must be >= 1")
         require(self.lr > 0, "dagger.lr", "must be positive")
+        require(self.probe_weight >= 0, "dagger.probe_weight", "must be >= 0 (0: no gate probe)")
         require(self.lr_final is None or 0 <= self.lr_final <= self.lr, "dagger.lr_final", "must be in [0, lr] (or null)")
 
     def beta(self, iteration: int) -> float:

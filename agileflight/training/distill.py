@@ -22,7 +22,7 @@ from agileflight.envs.racing import RacingEnv, initial_action
 from agileflight.eval.evaluate import load_policy, make_ppo
 from agileflight.metrics_log import MetricsLog
 from agileflight.training.config import DistillConfig
-from agileflight.training.dagger import Replay, Samples, fly_mixture, imitation_loss, regress
+from agileflight.training.dagger import GateProbe, Replay, fly_mixture, imitation_loss, regress
 from agileflight.training.rollout import EpisodeStats
 from agileflight.training.rundir import restore_run, run_checkpoint, start_run
 from agileflight.training.stop import GracefulStop
@@ -58,6 +58,8 @@ class Distiller:
         # iteration's states (the teacher's own flight at beta_start = 1)
         if self.teacher_env is None:
             self.student.norm.load_state_dict(self.teacher.norm.state_dict())
+        self.probe = (GateProbe(self.teacher, cfg.ppo.network.embedding, cfg.dagger.probe_weight, cfg.dagger.lr)
+                      if cfg.dagger.probe_weight > 0 else None)
         self.replay = Replay(cfg.dagger.replay_iterations * cfg.num_envs * cfg.rollout_steps)
         self.gen = torch.Generator().manual_seed(cfg.seed + 2)
         self.env_steps = 0
@@ -73,7 +75,8 @@ class Distiller:
         return run_checkpoint("agileflight-distill", self.student, self.cfg, self.env_steps, self.iteration,
                               self.wall_before + time.time() - self._t0, teacher=self.cfg.teacher,
                               tasks=self.tasks.state_dict(), env=self.env.state_dict(), torch_rng=torch.get_rng_state(),
-                              mix_rng=self.gen.get_state(), best_val=self.validation.best)
+                              mix_rng=self.gen.get_state(), best_val=self.validation.best,
+                              **({"probe": self.probe.state_dict()} if self.probe is not None else {}))
 
     def _restore(self, ckpt: dict) -> None:
         if ckpt.get("kind") != "agileflight-distill" or "env" not in ckpt:
@@ -81,6 +84,8 @@ class Distiller:
         self.student.load_state_dict(ckpt["ppo"])
         self.env_steps, self.iteration, self.wall_before, self.validation.best = restore_run(ckpt, self.tasks, self.env)
         self.gen.set_state(ckpt["mix_rng"])
+        if self.probe is not None and "probe" in ckpt:  # else a probe added on resume starts fresh
+            self.probe.load_state_dict(ckpt["probe"])
         self._env_restored = True
 
     def iterate(self, obs: torch.Tensor, stats: EpisodeStats) -> tuple[torch.Tensor, dict]:
@@ -100,17 +105,17 @@ class Distiller:
             obs = self.env.observation()
         t1 = time.perf_counter()
         pick = torch.randperm(len(new), generator=self.gen)[:_LOSS_SAMPLES]
-        probe = Samples(new.images[pick], new.obs[pick], new.labels[pick])
-        before = imitation_loss(self.student, probe)
+        held = new.select(pick)
+        before = imitation_loss(self.student, held)
         lr = cfg.dagger.lr_at(self.env_steps / cfg.total_env_steps)
-        train_loss = regress(self.student, self.replay, cfg.dagger, self.gen, lr)
-        after = imitation_loss(self.student, probe)
+        losses = regress(self.student, self.replay, cfg.dagger, self.gen, lr, self.probe)
+        after = imitation_loss(self.student, held)
         self.student.version += 1
         self.iteration += 1
         t2 = time.perf_counter()
         return obs, {"iteration": self.iteration, "env_steps": self.env_steps, "beta": beta,
                      "student_share": student_share, "imitation_loss_before": before,
-                     "imitation_loss_after": after, "train_loss": train_loss, "lr": lr, "dataset": len(self.replay),
+                     "imitation_loss_after": after, **losses, "lr": lr, "dataset": len(self.replay),
                      "collect_s": t1 - t0, "update_s": t2 - t1}
 
     def train(self) -> dict:
@@ -155,5 +160,6 @@ class Distiller:
     def _print(self, r: dict) -> None:
         print(f"it {r['iteration']:>4} | {r['env_steps'] / 1e6:6.2f}M steps | {r['env_steps_per_s']:>6,.0f}/s | "
               f"beta {r['beta']:.2f} | imitation {r['imitation_loss_before']:.4f} -> {r['imitation_loss_after']:.4f} | "
-              f"gates {r['ep_gates']:5.1f} | succ {r['success_rate']:4.2f} | crash {r['crash_rate']:4.2f} | "
+              + (f"probe {r['probe_loss']:.3f} | " if "probe_loss" in r else "")
+              + f"gates {r['ep_gates']:5.1f} | succ {r['success_rate']:4.2f} | crash {r['crash_rate']:4.2f} | "
               f"data {r['dataset']:,}", flush=True)
