@@ -354,7 +354,12 @@ DEV_TEXT = ("On the development set the 5·10^7 snapshot of the three together i
             "(64.1 % against 69.1-74.7 %): which tracks a snapshot fails is not noise around a common solution that "
             "the mean recovers. The run went on: its snapshots from 1.1 to 1.6·10^8 fly 67.3-78.4 % (by kind, the "
             "racing elements 59-82 % and the Lissajous figures 40-68 % from one snapshot to the next), none of them "
-            "more than the 7·10^7 one, which stays the model.")
+            "more than the 7·10^7 one. From 1.8 to 2.2·10^8 they fly 78.0-81.4 %; the one at 1.9·10^8 (81.4 %, S_pw "
+            "0.1908) is the first above the 7·10^7 one, and on the test sets (25 runs per track, seed 0, "
+            "`docs/ablation_body_broad_plus/eval_step_0190M_testset*.json`) it flies 95.0 % in family (S_pw 0.2696, "
+            "39 of 40 tracks) and 59.7 % out of family (S_pw 0.1590, 26 of 40) against the model's 96.3 % and "
+            "70.9 %: as with replay below, a development gain of a point or two does not carry over, and the 7·10^7 "
+            "snapshot stays the model.")
 
 
 G3_INTRO = ("`generalist_state_body_broad_plus_g3.yaml` is the three together observing three gates ahead instead of "
