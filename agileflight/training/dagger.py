@@ -87,7 +87,7 @@ def fly_mixture(env: RacingEnv, student: PPO, teacher: PPO, obs: torch.Tensor, s
     n = obs.shape[0]
     images = torch.empty(steps, *env.image.shape, dtype=torch.uint8)
     buf_obs = torch.empty(steps, n, obs.shape[1])
-    buf_seen = None
+    buf_seen = torch.empty(steps, n, teacher.norm.mean.shape[0])  # what the teacher saw
     labels = torch.empty(steps, n, 4)
     rewards = torch.empty(steps, n)
     flown_by_student = 0
@@ -96,8 +96,6 @@ def fly_mixture(env: RacingEnv, student: PPO, teacher: PPO, obs: torch.Tensor, s
         label, _ = teacher.act(seen, deterministic=True)
         own, _ = student.act(obs, deterministic=True, images=env.image)
         use_teacher = (torch.rand(n, generator=gen) < beta).to(label.device)
-        if buf_seen is None:
-            buf_seen = torch.empty(steps, n, seen.shape[1])
         images[t], buf_obs[t], buf_seen[t] = env.image.cpu(), obs.cpu(), seen.cpu()
         # the env flies actions clamped to [-1, 1]: beyond that the teacher's mean says nothing
         labels[t] = label.clamp(-1.0, 1.0).cpu()
