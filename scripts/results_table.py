@@ -359,7 +359,12 @@ DEV_TEXT = ("On the development set the 5·10^7 snapshot of the three together i
             "`docs/ablation_body_broad_plus/eval_step_0190M_testset*.json`) it flies 95.0 % in family (S_pw 0.2696, "
             "39 of 40 tracks) and 59.7 % out of family (S_pw 0.1590, 26 of 40) against the model's 96.3 % and "
             "70.9 %: as with replay below, a development gain of a point or two does not carry over, and the 7·10^7 "
-            "snapshot stays the model.")
+            "snapshot stays the model. A second development set drawn the same way at seed 8 (`agileflight tracks "
+            "testset --family oof --seed 8`, its 36 generated tracks, 25 runs, seed 0; "
+            "`docs/ablation_body_broad_plus/eval_*_dev8.json`) ranks the two as seed 7 does: 51.9 % (S_pw 0.1240) "
+            "for the model, 56.9 % (0.1419) for the 1.9·10^8 snapshot. One model flies 52 % of one such set, 80 % "
+            "of another and 71 % of the test set (which alone holds the published layouts): a 40-track set's "
+            "success moves by tens of points with the seed that draws it, far more than the checkpoints differ.")
 
 
 G3_INTRO = ("`generalist_state_body_broad_plus_g3.yaml` is the three together observing three gates ahead instead of "
