@@ -36,10 +36,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from agileflight.envs.racing import initial_action  # noqa: E402
-from agileflight.eval.evaluate import Policy, evaluate, make_ppo  # noqa: E402
+from agileflight.eval.evaluate import Policy, evaluate, load_policy, make_ppo  # noqa: E402
 from agileflight.tracks.library import resolve_tracks  # noqa: E402
 from agileflight.training.config import load_distill_config  # noqa: E402
-from agileflight.eval.evaluate import load_policy  # noqa: E402
 from agileflight.training.dagger import Samples, fly_mixture, imitation_loss  # noqa: E402
 from agileflight.training.distill import Distiller  # noqa: E402
 from agileflight.training.rollout import EpisodeStats  # noqa: E402

@@ -30,12 +30,16 @@ class Samples:
     def __len__(self) -> int:
         return self.labels.shape[0]
 
+    def tensors(self) -> list[torch.Tensor]:
+        """Every field, in declaration order (the constructor's)."""
+        return [getattr(self, f.name) for f in fields(self)]
+
     def select(self, idx: torch.Tensor | slice) -> "Samples":
-        return Samples(*(getattr(self, f.name)[idx] for f in fields(self)))
+        return Samples(*(x[idx] for x in self.tensors()))
 
     @staticmethod
     def cat(parts: list["Samples"]) -> "Samples":
-        return Samples(*(torch.cat([getattr(p, f.name) for p in parts]) for f in fields(Samples)))
+        return Samples(*(torch.cat(xs) for xs in zip(*(p.tensors() for p in parts))))
 
 
 class Replay:
@@ -55,14 +59,13 @@ class Replay:
 
     def add(self, s: Samples) -> None:
         if self._data is None:
-            self._data = Samples(*(torch.empty(self.capacity, *getattr(s, f.name).shape[1:], dtype=getattr(s, f.name).dtype)
-                                   for f in fields(Samples)))
+            self._data = Samples(*(torch.empty(self.capacity, *x.shape[1:], dtype=x.dtype) for x in s.tensors()))
         m = len(s)
         if m > self.capacity:  # only the newest fit
             s, m = s.select(slice(-self.capacity, None)), self.capacity
         rows = (self._next + torch.arange(m)) % self.capacity
-        for f in fields(Samples):
-            getattr(self._data, f.name)[rows] = getattr(s, f.name)
+        for kept, new in zip(self._data.tensors(), s.tensors()):
+            kept[rows] = new
         self._next = (self._next + m) % self.capacity
         self.size = min(self.size + m, self.capacity)
 
