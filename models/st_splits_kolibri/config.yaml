@@ -4,7 +4,7 @@ device: cpu
 threads: 1
 num_envs: 1024
 rollout_steps: 100
-total_env_steps: 30000000
+total_env_steps: 60000000
 checkpoint_every: 25
 keep_checkpoints: 3
 snapshot_every: 0
@@ -24,6 +24,7 @@ env:
     gate:
       frame_width: 0.25
       frame_depth: 0.1
+      clearance: 0.0
     compile: true
   reward:
     kind: state
@@ -36,6 +37,7 @@ env:
     diff_xy: -0.0002
     diff_z: -0.0002
     linear: 0.01
+    view: 0.0
     lowpass_hz: 6.0
   max_steps: 1500
   start_jitter:
@@ -43,8 +45,18 @@ env:
   - 0.8
   - 0.6
   random_start_gate: 0.5
+  random_start_pose: 0.0
+  start_pose_distance:
+  - 1.5
+  - 8.0
+  start_pose_bearing_deg: 75.0
+  start_pose_height: 2.0
+  start_pose_heading_deg: 60.0
   max_gates: 10
   observation: state
+  observation_frame: world
+  gate_distance_cap: 0.0
+  gates_observed: 2
   image:
     camera:
       width: 84
@@ -75,6 +87,7 @@ ppo:
   weight_decay: 0.0
   normalize_advantages: true
   bptt: 25
+  compile: false
   network:
     actor_hidden:
     - 128
@@ -100,12 +113,15 @@ ppo:
     - 2
     - 1
     embedding: 128
+    cnn_previous_action: false
+    bf16: false
 tasks:
   tracks:
   - splits
   generator: ''
   mix: {}
   generator_config: ''
+  generator_overrides: {}
   pool_size: 64
   seed: 0
   testset_seed: 0
@@ -128,6 +144,12 @@ tasks:
       prior_var: 1000000.0
     random:
       p: 0.0015
+  replay:
+    p: 0.0
+    size: 128
+    window: 20
+    min_crash_rate: 2.0
+    max_replays: 3
   sequence: []
   sequence_steps: 0
   eap: null
@@ -137,20 +159,4 @@ validation:
   runs: 4
   steps: 1000
   seed: 0
-cluster:
-  router: tcp/127.0.0.1:7447
-  zenoh_config: ''
-  workers: 0
-  envs_per_worker: 0
-  max_policy_lag: 0
-  learner_threads: 0
-  batch_steps: 0
-  batch_timeout_s: 60.0
-  weights_timeout_s: 60.0
-  lease_ms: 5000
-  max_message_mb: 512.0
-  rollout_queue_mb: 4096.0
-  task_state_every_s: 30.0
-  liveliness_grace_s: 5.0
-  status_every_s: 0.5
-  warn_every_s: 10.0
+  scale: 1
