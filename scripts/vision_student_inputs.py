@@ -101,7 +101,10 @@ def cnn_fit(d: Distiller, data: Samples, previous_action: bool, steps: int, gen:
     cfg = d.cfg
     net = dataclasses.replace(cfg.ppo.network, cnn_previous_action=previous_action)
     student = make_ppo(dataclasses.replace(cfg.ppo, network=net), cfg.env, "cpu", initial_action(cfg.env))
-    student.norm.load_state_dict(d.teacher.norm.state_dict())
+    if d.teacher_env is None:  # the teacher sees what the student sees: its statistics, as in distill
+        student.norm.load_state_dict(d.teacher.norm.state_dict())
+    else:  # a teacher of another observation (body frame): the student's own, as distill fits them
+        student.norm.update(data.obs)
     x = student.norm(data.obs)
     tr, te = split(len(data), gen)
     te = te[:4096]

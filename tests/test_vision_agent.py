@@ -297,6 +297,31 @@ def test_a_resumed_distillation_keeps_its_gate_probe(tmp_path):
     assert not any("probe" in k for k in load_checkpoint(str(first.store.path("latest")))["ppo"])
 
 
+def test_encoder_pretraining_flies_the_teacher_and_trains_only_the_encoder_on_the_probe(tmp_path):
+    cfg = tiny_distillation(tmp_path, gradient_steps=5, total_env_steps=120)
+    cfg.dagger.pretrain_iterations = 2  # probe_weight stays 0: the probe serves the pretraining only
+    assert [cfg.dagger.beta(i) for i in range(4)] == [1.0, 1.0, 1.0, 0.5]  # the schedule starts after it
+    d = Distiller(cfg, runs_dir=tmp_path, quiet=True)
+    assert d.probe is not None
+    head = {k: v.clone() for k, v in d.student.actor.head.state_dict().items()}
+    encoder = {k: v.clone() for k, v in d.student.actor.encoder.state_dict().items()}
+    obs, stats = d.env.reset(), EpisodeStats()
+    for _ in range(2):
+        obs, record = d.iterate(obs, stats)
+        assert record["pretraining"] and record["beta"] == 1.0 and record["student_share"] == 0.0
+        assert record["lr"] == cfg.dagger.pretrain_lr and record["probe_loss"] > 0
+    for k, v in d.student.actor.head.state_dict().items():
+        assert torch.equal(v, head[k])  # no action loss while pretraining
+    assert any(not torch.equal(v, encoder[k]) for k, v in d.student.actor.encoder.state_dict().items())
+    obs, record = d.iterate(obs, stats)  # DAgger proper: the action loss, no probe at weight 0
+    assert not record["pretraining"] and "probe_loss" not in record
+    assert any(not torch.equal(v, head[k]) for k, v in d.student.actor.head.state_dict().items())
+    with pytest.raises(ValueError, match="probe_only"):
+        regress(d.student, d.replay, cfg.dagger, d.gen, probe=None, probe_only=True)
+    with pytest.raises(ValueError, match="dagger.pretrain_iterations"):
+        DAggerConfig(pretrain_iterations=-1)
+
+
 def test_a_body_frame_teacher_labels_the_states_as_its_own_env_shows_them(tmp_path):
     cfg = tiny_distillation(tmp_path, teacher_env=EnvConfig(observation_frame="body"), total_env_steps=40)
     d = Distiller(cfg, runs_dir=tmp_path, quiet=True)

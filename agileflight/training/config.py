@@ -166,6 +166,12 @@ class DAggerConfig:
     # > 0: the student's image embedding also regresses the teacher's normalized gate vectors
     # through a linear head (dagger.GateProbe), with this weight beside the action loss
     probe_weight: float = 0.0
+    # > 0: the first `pretrain_iterations` iterations fly the teacher alone (beta = 1) and
+    # regress only the gate probe (encoder and probe head, no action loss), so that the encoder
+    # learns where the gates are before the student learns to act; the beta schedule starts
+    # after them. The probe exists for them even at probe_weight 0 (then it stops there)
+    pretrain_iterations: int = 0
+    pretrain_lr: float = 1e-3  # the probe's rate while pretraining (then: lr's schedule)
     # the regression's forward and backward in bfloat16 (torch.autocast; the weights, the
     # optimizer and the loss stay float32): 1.5-2x faster on CPUs with AMX or AVX-512 BF16
     bf16: bool = False
@@ -177,11 +183,19 @@ class DAggerConfig:
         require(self.gradient_steps >= 1 and self.minibatch >= 1, "dagger.gradient_steps", "steps and minibatch must be >= 1")
         require(self.lr > 0, "dagger.lr", "must be positive")
         require(self.probe_weight >= 0, "dagger.probe_weight", "must be >= 0 (0: no gate probe)")
+        require(self.pretrain_iterations >= 0, "dagger.pretrain_iterations", "must be >= 0 (0: no encoder pretraining)")
+        require(self.pretrain_lr > 0, "dagger.pretrain_lr", "must be positive")
         require(self.lr_final is None or 0 <= self.lr_final <= self.lr, "dagger.lr_final", "must be in [0, lr] (or null)")
 
     def beta(self, iteration: int) -> float:
         """The teacher's share of the flown actions in iteration `iteration` (0-based)."""
-        return max(self.beta_min, self.beta_start * self.beta_decay ** iteration)
+        if self.pretraining(iteration):
+            return 1.0
+        return max(self.beta_min, self.beta_start * self.beta_decay ** (iteration - self.pretrain_iterations))
+
+    def pretraining(self, iteration: int) -> bool:
+        """Whether iteration `iteration` (0-based) trains the encoder on the gate probe alone."""
+        return iteration < self.pretrain_iterations
 
     def lr_at(self, progress: float) -> float:
         """The regression's learning rate at `progress` (env-steps done / total, in [0, 1])."""

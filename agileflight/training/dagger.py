@@ -162,12 +162,16 @@ def imitation_loss(student: PPO, s: Samples, chunk: int = 2048) -> float:
 
 
 def regress(student: PPO, replay: Replay, cfg: DAggerConfig, gen: torch.Generator, lr: float | None = None,
-            probe: GateProbe | None = None) -> dict:
+            probe: GateProbe | None = None, probe_only: bool = False) -> dict:
     """`gradient_steps` Adam steps of the MSE on the mean action at rate `lr` (None: cfg.lr),
     minibatches drawn uniformly from the dataset, plus the probe's weighted loss where there is
     one; returns the mean minibatch losses ({"train_loss", and "probe_loss" with a probe}). The
     student's own optimizer takes the steps (its critic gets no gradient), so that its
-    checkpoint is a training checkpoint."""
+    checkpoint is a training checkpoint. `probe_only` (encoder pretraining): the steps descend
+    the probe's loss alone, unweighted; the action head gets no gradient, "train_loss" is still
+    reported."""
+    if probe_only and probe is None:
+        raise ValueError("regress: probe_only needs a probe")
     lr = cfg.lr if lr is None else lr
     actor_params = list(student.actor.parameters())
     optimizers = [student.optimizer] + ([probe.optimizer] if probe is not None else [])
@@ -183,7 +187,10 @@ def regress(student: PPO, replay: Replay, cfg: DAggerConfig, gen: torch.Generato
         loss = (mean.float() - batch.labels.to(student.device)).pow(2).mean()
         for opt in optimizers:
             opt.zero_grad(set_to_none=True)
-        (loss if probe_loss is None else loss + probe.weight * probe_loss).backward()
+        if probe_only:
+            probe_loss.backward()
+        else:
+            (loss if probe_loss is None else loss + probe.weight * probe_loss).backward()
         nn.utils.clip_grad_norm_(actor_params, cfg.max_grad_norm)
         for opt in optimizers:
             opt.step()

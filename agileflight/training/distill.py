@@ -59,7 +59,7 @@ class Distiller:
         if self.teacher_env is None:
             self.student.norm.load_state_dict(self.teacher.norm.state_dict())
         self.probe = (GateProbe(self.teacher, cfg.ppo.network.embedding, cfg.dagger.probe_weight, cfg.dagger.lr)
-                      if cfg.dagger.probe_weight > 0 else None)
+                      if cfg.dagger.probe_weight > 0 or cfg.dagger.pretrain_iterations > 0 else None)
         self.replay = Replay(cfg.dagger.replay_iterations * cfg.num_envs * cfg.rollout_steps)
         self.gen = torch.Generator().manual_seed(cfg.seed + 2)
         self.env_steps = 0
@@ -107,15 +107,19 @@ class Distiller:
         pick = torch.randperm(len(new), generator=self.gen)[:_LOSS_SAMPLES]
         held = new.select(pick)
         before = imitation_loss(self.student, held)
-        lr = cfg.dagger.lr_at(self.env_steps / cfg.total_env_steps)
-        losses = regress(self.student, self.replay, cfg.dagger, self.gen, lr, self.probe)
+        pretraining = cfg.dagger.pretraining(self.iteration)
+        lr = cfg.dagger.pretrain_lr if pretraining else cfg.dagger.lr_at(self.env_steps / cfg.total_env_steps)
+        # after pretraining, a probe of weight 0 is no part of the loss
+        probe = self.probe if pretraining or cfg.dagger.probe_weight > 0 else None
+        losses = regress(self.student, self.replay, cfg.dagger, self.gen, lr, probe, probe_only=pretraining)
         after = imitation_loss(self.student, held)
         self.student.version += 1
         self.iteration += 1
         t2 = time.perf_counter()
         return obs, {"iteration": self.iteration, "env_steps": self.env_steps, "beta": beta,
                      "student_share": student_share, "imitation_loss_before": before,
-                     "imitation_loss_after": after, **losses, "lr": lr, "dataset": len(self.replay),
+                     "imitation_loss_after": after, **losses, "lr": lr, "pretraining": pretraining,
+                     "dataset": len(self.replay),
                      "collect_s": t1 - t0, "update_s": t2 - t1}
 
     def train(self) -> dict:
@@ -159,7 +163,8 @@ class Distiller:
 
     def _print(self, r: dict) -> None:
         print(f"it {r['iteration']:>4} | {r['env_steps'] / 1e6:6.2f}M steps | {r['env_steps_per_s']:>6,.0f}/s | "
-              f"beta {r['beta']:.2f} | imitation {r['imitation_loss_before']:.4f} -> {r['imitation_loss_after']:.4f} | "
+              f"beta {r['beta']:.2f} | " + ("pretraining | " if r.get("pretraining") else "")
+              + f"imitation {r['imitation_loss_before']:.4f} -> {r['imitation_loss_after']:.4f} | "
               + (f"probe {r['probe_loss']:.3f} | " if "probe_loss" in r else "")
               + f"gates {r['ep_gates']:5.1f} | succ {r['success_rate']:4.2f} | crash {r['crash_rate']:4.2f} | "
               f"data {r['dataset']:,}", flush=True)
