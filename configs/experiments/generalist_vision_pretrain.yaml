@@ -6,6 +6,9 @@
 # env-steps, so from 2.7e-4 at the first DAgger iteration). On the committed student's own
 # flight its CNN adds nothing over its state values (docs/vision.md); the gate probe beside the
 # action loss did not help either (generalist_vision_probe.yaml).
+# Measured (docs/vision.md): it imitates better (training loss 0.0235 against 0.0275 over DAgger's
+# iterations 160-220) but flies the development set worse: the mean of DAgger's iterations 180-220
+# 32.3 % against the committed run's 40.9 %. Stopped at DAgger iteration 228; not adopted.
 # Reproduce: agileflight distill --config configs/experiments/generalist_vision_pretrain.yaml threads=1 keep_checkpoints=80
 extends: generalist_vision.yaml
 run: generalist_vision_pretrain
