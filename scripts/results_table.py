@@ -364,7 +364,14 @@ DEV_TEXT = ("On the development set the 5·10^7 snapshot of the three together i
             "`docs/ablation_body_broad_plus/eval_*_dev8.json`) ranks the two as seed 7 does: 51.9 % (S_pw 0.1240) "
             "for the model, 56.9 % (0.1419) for the 1.9·10^8 snapshot. One model flies 52 % of one such set, 80 % "
             "of another and 71 % of the test set (which alone holds the published layouts): a 40-track set's "
-            "success moves by tens of points with the seed that draws it, far more than the checkpoints differ.")
+            "success moves by tens of points with the seed that draws it, far more than the checkpoints differ. "
+            "From 2.3 to 2.6·10^8 the snapshots fly 78.2-80.6 %; from 2.7·10^8 on they lose ground step by step, "
+            "to 68.8 % at 3.6·10^8 and 67.1 % (S_pw 0.1648) at 3.671·10^8 (`resume.pt`), while the run's own small "
+            "validation set rises (in family 0.94 -> 1.00, out of family 0.64-0.73; validation score 0.262 at "
+            "3.64·10^8, its best) and the action std falls to 0.018: later training gains in family and loses the unseen "
+            "families, though its laps there get faster (S_pw per success rises). Beside the specialists (Table 1's "
+            "columns) the 3.671·10^8 checkpoint flies all four core tracks in every run, 11.7-18.7 % slower, a mean "
+            "gap of 14.3 % (`docs/ablation_body_broad_plus/eval_resume_0367M_core.json`).")
 
 
 G3_INTRO = ("`generalist_state_body_broad_plus_g3.yaml` is the three together observing three gates ahead instead of "
