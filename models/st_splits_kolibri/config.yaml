@@ -4,7 +4,7 @@ device: cpu
 threads: 1
 num_envs: 1024
 rollout_steps: 100
-total_env_steps: 60000000
+total_env_steps: 90000000
 checkpoint_every: 25
 keep_checkpoints: 3
 snapshot_every: 0
