@@ -103,7 +103,8 @@ def cnn_fit(d: Distiller, data: Samples, previous_action: bool, steps: int, gen:
     student = make_ppo(dataclasses.replace(cfg.ppo, network=net), cfg.env, "cpu", initial_action(cfg.env))
     if d.teacher_env is None:  # the teacher sees what the student sees: its statistics, as in distill
         student.norm.load_state_dict(d.teacher.norm.state_dict())
-    else:  # a teacher of another observation (body frame): the student's own, as distill fits them
+    else:  # a teacher of another observation (body frame): the student's own statistics (distill
+        # fits them on its first iteration's states, this fit on all of `data`)
         student.norm.update(data.obs)
     x = student.norm(data.obs)
     tr, te = split(len(data), gen)
