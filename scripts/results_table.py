@@ -101,7 +101,7 @@ def flight_stats() -> list[str]:
     """How each policy flies SplitS (docs/flight_stats/splits_<model>.json, scripts/flight_stats.py)."""
     lines = ["| policy | mean speed [m/s] | top speed [m/s] | mean thrust command (share of full) | "
              "steps at full thrust |", "|---|---|---|---|---|"]
-    for model in ("generalist_state", "generalist_state_any_start", "ft_splits", "st_splits"):
+    for model in ("generalist_state_spline", "generalist_state_any_start", "ft_splits", "st_splits"):
         path = ROOT / "docs" / "flight_stats" / f"splits_{model}.json"
         if path.is_file():
             r = json.loads(path.read_text())
@@ -227,7 +227,7 @@ def distance_cap() -> list[str]:
     """Committed models flown with and without env.gate_distance_cap (docs/gate_distance_cap/)."""
     d = ROOT / "docs" / "gate_distance_cap"
     rows = []
-    for model in ("generalist_state", "generalist_state_any_start"):
+    for model in ("generalist_state_spline", "generalist_state_any_start"):
         rows += [(f"`models/{model}/`", ROOT / "models" / model, "eval_testset"),
                  (f"`models/{model}/`, `--gate-distance-cap 10`", d, model)]
     table = stage_table(rows)
@@ -346,9 +346,9 @@ PLUS_TEXT = ("Together they are about as good as the best of them alone, not bet
 DEV_TEXT = ("On the development set the 5·10^7 snapshot of the three together is ahead of its validation pick "
             "(74.7 % against 67.9 %), which the out-of-family test set does not separate (61.1 % and 61.3 %), and "
             "both are ahead of the committed broad-mix model (62.1 %). Of its snapshots every 10^7 env-steps from "
-            "4·10^7 to 10^8 the one at 7·10^7 flies the most (80.0 %; the others 69.1-74.7 %): it is "
-            "`models/generalist_state_body_broad_plus/`, with 96.3 % and 70.9 % success on the two test sets (S_pw "
-            "0.2599 and 0.1733). Averaging the weights of three snapshots 10^7 "
+            "4·10^7 to 10^8 the one at 7·10^7 flies the most (80.0 %; the others 69.1-74.7 %): it was the "
+            "committed generalist until the run ended (`models/generalist_state/step_0070M.pt`), with 96.3 % and "
+            "70.9 % success on the two test sets (S_pw 0.2599 and 0.1733). Averaging the weights of three snapshots 10^7 "
             "env-steps apart (`python scripts/average_checkpoints.py runs/generalist_state_body_broad_plus/checkpoints/"
             "step_00{40,50,60}M.pt --out runs/plus_at50/avg_40_60.pt`) flies fewer runs than any of the three "
             "(64.1 % against 69.1-74.7 %): which tracks a snapshot fails is not noise around a common solution that "
@@ -366,13 +366,19 @@ DEV_TEXT = ("On the development set the 5·10^7 snapshot of the three together i
             "of another and 71 % of the test set (which alone holds the published layouts): a 40-track set's "
             "success moves by tens of points with the seed that draws it, far more than the checkpoints differ. "
             "From 2.3 to 2.6·10^8 the snapshots fly 78.2-80.6 %; from 2.7·10^8 on they lose ground step by step, "
-            "to 68.8 % at 3.6·10^8 and 67.1 % (S_pw 0.1648) at 3.671·10^8 (`resume.pt`; the run went on: "
-            "66.3-70.8 % at 3.7-3.9·10^8), while the run's own small "
+            "to 68.8 % at 3.6·10^8, 67.1 % (S_pw 0.1648) at 3.671·10^8 (then committed as `resume.pt`) and "
+            "66.3-70.8 % at 3.7-3.9·10^8, while the run's own small "
             "validation set rises (in family 0.94 -> 1.00, out of family 0.64-0.73; validation score 0.262 at "
             "3.64·10^8, its best) and the action std falls to 0.018: later training gains in family and loses the unseen "
             "families, though its laps there get faster (S_pw per success rises). Beside the specialists (Table 1's "
             "columns) the 3.671·10^8 checkpoint flies all four core tracks in every run, 11.7-18.7 % slower, a mean "
-            "gap of 14.3 % (`docs/ablation_body_broad_plus/eval_resume_0367M_core.json`).")
+            "gap of 14.3 % (`docs/ablation_body_broad_plus/eval_resume_0367M_core.json`). From 4·10^8 on the "
+            "decline turns: 72.7 % at 4·10^8, 75.1-76.6 % from 4.3 to 4.9·10^8 and 76.0 % (S_pw 0.1837) at the "
+            "end, 5·10^8. On both development sets (seed 8 below) the final checkpoint flies as many runs as the "
+            "7·10^7 snapshot (66.8 % against 65.9 % on average) at a higher S_pw on each (0.1837 against 0.1777, "
+            "0.1457 against 0.1240): it is picked and is `models/generalist_state/` (picture: "
+            "`models/generalist_state/selection.png`). On the test sets it flies as many out-of-family runs as the "
+            "7·10^7 snapshot, more in family and faster on both:")
 
 
 G3_INTRO = ("`generalist_state_body_broad_plus_g3.yaml` is the three together observing three gates ahead instead of "
@@ -398,7 +404,7 @@ REPLAY_INTRO = ("`generalist_state_replay.yaml` continues the 5·10^8 run of the
                 "the development set (25 runs per track, seed 0; those JSONs are not kept): 84.8 % success (S_pw "
                 "0.1955) after 10^7 env-steps of replay, 78.2 % after 2·10^7, 81.9 % after 3·10^7, 85.1 % after "
                 "4·10^7, 85.4 % (0.1987) after 5·10^7 and 84.3 % after 6·10^7, where the run without replay "
-                "stayed at 67.3-78.4 % from 1.1 to 1.6·10^8 and `models/generalist_state_body_broad_plus/` flies "
+                "stayed at 67.3-78.4 % from 1.1 to 1.6·10^8 and its 7·10^7 snapshot flies "
                 "80.0 %. The development pick, 5·10^7 env-steps of replay, on the test sets, 25 runs per track, "
                 "seed 0, against the committed model of the three together:")
 
@@ -409,9 +415,26 @@ REPLAY_TEXT = ("The development set's gain did not carry over to the out-of-fami
                "development tracks rank such checkpoints by a handful of tracks. Replay stays available "
                "(`tasks.replay`, off by default); it replaces no committed model.")
 
+DEV_MODELS = {70: " (`models/generalist_state/step_0070M.pt`)", 500: " (the final, `models/generalist_state/`)"}
+
+FINAL_ROWS = (
+    ("the three together at 7·10^7 (`models/generalist_state/step_0070M.pt`, the development pick until 5·10^8)",
+     ROOT / "docs" / "ablation_body_broad_plus", "eval_step_0070M_testset"),
+    ("the run's validation pick (`best_val.pt`, 3.64·10^8)", ROOT / "docs" / "ablation_body_broad_plus",
+     "eval_best_val_0364M_testset"),
+    ("the final checkpoint, 5·10^8 (`models/generalist_state/`, the development pick)", ROOT / "models" / "generalist_state",
+     "eval_testset"))
+
+FINAL_TEXT = ("At 5·10^8 env-steps the generalist flies 97.2 % of the in-family runs (S_pw 0.2790, 39 of 40 tracks) "
+              "and 70.4 % of the out-of-family ones (S_pw 0.1853, 32 of 40), the 7·10^7 snapshot 96.3 % and 70.9 % "
+              "(S_pw 0.2599 and 0.1733): the out-of-family target of 80 % is not met. By kind it gains the published "
+              "layouts (43 % against 20 %), Lissajous figures and polygons, and loses racing elements (61 % against "
+              "76 %) and Fourier tracks; its core-track laps are 4.4-7.5 % faster (Table 1). The run's own validation pick (3.64·10^8, near where the development set was "
+              "lowest) flies fewer of both, 94.4 % and 65.0 %. Both development sets, 25 runs per track, seed 0:")
+
 REPLAY_ROWS = (
-    ("the three together: `models/generalist_state_body_broad_plus/` (7·10^7)",
-     ROOT / "models" / "generalist_state_body_broad_plus", "eval_testset"),
+    ("the three together at 7·10^7 (`models/generalist_state/step_0070M.pt`)",
+     ROOT / "docs" / "ablation_body_broad_plus", "eval_step_0070M_testset"),
     ("with replay: `generalist_state_replay.yaml`, 5·10^7 env-steps after 1.792·10^8 (development pick)",
      ROOT / "docs" / "ablation_replay", "eval_step_0050M_testset"))
 
@@ -457,17 +480,60 @@ def plus_runs() -> list[str]:
         ("`models/generalist_state_body_broad/` (8.7·10^7)", plus / "eval_body_broad_model_dev7.json"),
         ("the three together, validation pick within 5·10^7", plus / "eval_best_val_dev7.json"),
         ("the three together, at 5·10^7", plus / "eval_final_dev7.json"),
-        *[(f"the three together, at {steps_label(m)}" + (" (`models/generalist_state_body_broad_plus/`)" if m == 70 else ""),
+        *[(f"the three together, at {steps_label(m)}" + DEV_MODELS.get(m, ""),
            path) for m, path in snapshots(plus, "dev7") if m != 50],  # 5e7's is eval_final_dev7.json
         ("the three together, the mean of its 4, 5 and 6·10^7 weights", plus / "eval_avg_40_60_dev7.json"),
         ("three gates, validation pick", g3 / "eval_best_val_dev7.json"),
         ("three gates, final (5·10^7)", g3 / "eval_final_dev7.json")])
     if dev:
-        lines += ["", "On the development set:", "", DEV_SET, "", *dev, "", DEV_TEXT]
+        lines += ["", "On the development set:", "", DEV_SET, "", *dev, "", DEV_TEXT, "", *stage_table(FINAL_ROWS),
+                  "", FINAL_TEXT, "", *two_dev_table(
+                      [("the three together, at 7·10^7" + DEV_MODELS[70], plus / "eval_step_0070M_dev7.json",
+                        plus / "eval_model_dev8.json")]
+                      + [(f"the three together, at {steps_label(m)}" + DEV_MODELS.get(m, ""), path,
+                          plus / f"eval_step_{m:04d}M_dev8.json") for m, path in snapshots(plus, "dev7")])]
     replay = stage_table(REPLAY_ROWS)
     if replay:
         lines += ["", "### Failed-track replay", "", REPLAY_INTRO, "", *replay, "", REPLAY_TEXT]
-    return lines
+    return lines + domain_randomization()
+
+
+DR_INTRO = ("`generalist_state_dr.yaml` continues `models/generalist_state/` (the 7·10^7 snapshot) for 5·10^7 "
+            "env-steps with each slot's drone drawn once within ±10 % of mass, inertia and thrust and ±20 % of drag "
+            "(`env.sim.randomization`; evaluation flies the nominal drone), learning rate 3·10^-4 (the run's own at "
+            "7·10^7), everything else the run's: a policy that cannot know its exact thrust-to-weight ratio might "
+            "keep more margin in the turn onto a gate. Its snapshots on both development sets (seeds 7 and 8, 36 "
+            "generated out-of-family tracks each, 25 runs per track, seed 0; `docs/ablation_dr/`):")
+
+DR_TEXT = ("Randomized dynamics neither lift nor lower the development sets: the mean of the two stays at 64.8-66.4 % "
+           "against the starting model's 65.9 %, while the run without randomization fell to 72.4-73.9 % on seed 7 "
+           "from 8·10^7 to 10^8. Which tracks fail moves from one snapshot to the next (on seed 8 three Fourier tracks "
+           "go from 0 % to 96-100 % and back), the share does not. Its 5·10^7 snapshot flies Figure8 in 4.500 s, BigS "
+           "in 5.720 s and Kidney in 3.860 s, faster than the starting model, and no longer SplitS "
+           "(`docs/ablation_dr/eval_step_0050M_core.json`). Not adopted; no test-set evaluation.")
+
+
+def two_dev_table(rows) -> list[str]:
+    """Checkpoints on the development sets of seeds 7 and 8: success and S_pw on each, the mean success.
+    rows: (label, dev7 JSON, dev8 JSON); rows with a JSON missing are left out."""
+    lines = ["| checkpoint | seed 7 success | seed 7 S_pw | seed 8 success | seed 8 S_pw | mean success |",
+             "|---|---|---|---|---|---|"]
+    for label, a, b in rows:
+        if not (a.is_file() and b.is_file()):
+            continue
+        ra, rb = json.loads(a.read_text()), json.loads(b.read_text())
+        lines.append(f"| {label} | {ra['success_rate']:.1%} | {ra['s_pw']:.4f} | {rb['success_rate']:.1%} | "
+                     f"{rb['s_pw']:.4f} | {(ra['success_rate'] + rb['success_rate']) / 2:.1%} |")
+    return lines if len(lines) > 2 else []
+
+
+def domain_randomization() -> list[str]:
+    plus, dr = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_dr"
+    table = two_dev_table([
+        ("`models/generalist_state/` (7·10^7, the start)", plus / "eval_step_0070M_dev7.json", plus / "eval_model_dev8.json"),
+        *[(f"randomized, {steps_label(m)} env-steps after it", path, dr / f"eval_step_{m:04d}M_dev8.json")
+          for m, path in snapshots(dr, "dev7")]])
+    return ["", "### Randomized dynamics", "", DR_INTRO, "", *table, "", DR_TEXT] if table else []
 
 
 def one_change(folder: str, label: str, config: str, title: str, intro: str, text: str) -> list[str]:
@@ -591,7 +657,7 @@ def fine_tuning(results: dict[str, dict[str, dict]]) -> list[str]:
     track, 25 runs, seed 0), and the env-steps to reach the specialist (docs/fine_tune_convergence.json)."""
     conv_path = ROOT / "docs" / "fine_tune_convergence.json"
     conv = {r["track"]: r for r in json.loads(conv_path.read_text())} if conv_path.is_file() else {}
-    g = {t["name"]: t for t in results.get("generalist_state", {}).get("testset", {}).get("tracks", [])}
+    g = {t["name"]: t for t in results.get("generalist_state_spline", {}).get("testset", {}).get("tracks", [])}
     lines = ["| track | generalist zero-shot [s] | fine-tuned [s] | specialist [s] | fine-tune env-steps | "
              "env-steps to reach the specialist: fine-tune / specialist |", "|---|---|---|---|---|---|"]
     for track in CORE:
@@ -982,18 +1048,19 @@ def main() -> int:
               "the training mix of `configs/experiments/generalist_state.yaml`; the other kinds are never trained on.",
               "", *oof_by_kind(results)]
     lines += ["", "## Generalist against specialists (the paper's Table 1)", "",
-              "The generalist (`models/generalist_state/`) on the core tracks of the in-family test set against a "
-              "single-track policy trained on each (`models/st_<track>/`, evaluated on its own track); both 25 runs, "
-              "seed 0. The paper's figures come from its own simulator, drone and layouts: only the gap compares.",
+              "The generalist (`models/generalist_state/`, the final checkpoint of the 5·10^8-env-step run) on "
+              "the core tracks of the in-family test set against a single-track policy trained on each "
+              "(`models/st_<track>/`, evaluated on its own track); both 25 runs, seed 0. The paper's figures come from "
+              "its own simulator, drone and layouts: only the gap compares.",
               "", *lap_gap(results)]
+    if "generalist_state_spline" in results:
+        lines += ["", "The generalist of the paper's configuration (`models/generalist_state_spline/`: the paper's "
+                  "spline tracks, 10^8 env-steps) against the same specialists.", "",
+                  *lap_gap(results, "generalist_state_spline")]
     if "generalist_state_body_broad" in results:
         lines += ["", "The interim body-frame generalist (`models/generalist_state_body_broad/`, the broad mix from "
                   "scratch) against the same specialists; a track it does not fly has no gap and is left out of the "
                   "mean.", "", *lap_gap(results, "generalist_state_body_broad")]
-    if "generalist_state_body_broad_plus" in results:
-        lines += ["", "The interim generalist of the three together (`models/generalist_state_body_broad_plus/`, its "
-                  "7·10^7-env-step snapshot, picked on the development set) against the same specialists.", "",
-                  *lap_gap(results, "generalist_state_body_broad_plus")]
     lines += ["", "## Where training episodes start", "",
               "Both runs continue the 10^8-env-step snapshot of `configs/experiments/generalist_state.yaml` for "
               "5·10^7 env-steps with the same config and seed; they differ only in where training episodes start: a "
@@ -1057,7 +1124,7 @@ def main() -> int:
               "half of full and flies 30 % slower on average (the interim generalist crashes on SplitS and restarts, so "
               "its figures mix several starts); the fine-tune gets most of the way back.", "", *flight_stats()]
     lines += ["", "## Fine-tuning the generalist on one track", "",
-              "The generalist (`models/generalist_state/`) trained on one core track with `--init-from` "
+              "The generalist (`models/generalist_state_spline/`) trained on one core track with `--init-from` "
               "(`configs/experiments/ft_<track>.yaml`: the specialist's setup, learning rate 2·10^-4, 2·10^7 env-steps; "
               "the paper fine-tunes for 10^8). Fastest laps, 25 runs, seed 0 (success in brackets). The env-steps to reach "
               "the specialist are read from the training episodes of both runs "

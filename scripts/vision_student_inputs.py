@@ -14,7 +14,7 @@ the distillation config's training tracks and reports:
 - with --bc-tracks, that student (with the previous action) flown on in-family test tracks:
   behaviour cloning without DAgger.
 
-    python scripts/vision_student_inputs.py --teacher models/generalist_state/model.pt \\
+    python scripts/vision_student_inputs.py --teacher models/generalist_state_spline/model.pt \\
         --hfov 90 120 --cnn-steps 1500 --bc-tracks 12 --json docs/vision_student_inputs.json
     python scripts/vision_student_inputs.py --config configs/experiments/generalist_vision.yaml \\
         --teacher models/generalist_vision/teacher.pt --student models/generalist_vision/model.pt \\
@@ -127,7 +127,7 @@ def cnn_fit(d: Distiller, data: Samples, previous_action: bool, steps: int, gen:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--config", default=str(CONFIG), help="the distillation config whose env and tracks are flown")
-    p.add_argument("--teacher", default="models/generalist_state/model.pt")
+    p.add_argument("--teacher", default="models/generalist_state_spline/model.pt")
     p.add_argument("--student", help="a distilled student checkpoint to fly instead of the teacher (beta = 0)")
     p.add_argument("--hfov", type=float, nargs="+", default=[90.0, 120.0], help="fields of view to measure (degrees)")
     p.add_argument("--iterations", type=int, default=10, help="iterations of 128 slots x 100 steps per field of view")

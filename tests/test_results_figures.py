@@ -193,12 +193,12 @@ def test_the_jsons_agree_with_themselves():
 
 
 def test_generalist_against_specialists_tables(results_md):
-    """Table 1 for the paper-configuration generalist, then for the body-frame ones: every lap and
+    """Table 1 for the generalist, then for the paper-configuration and body-frame ones: every lap and
     gap from the JSONs, a track the generalist does not fly shown without a gap and left out of the mean."""
     found = [t for t in tables(results_md)
              if t and all(c in t[0] for c in ("track", "specialist fastest [s]", "gap: 1 − specialist/generalist"))]
     e = evals()
-    models = [m for m in ("generalist_state", "generalist_state_body_broad", "generalist_state_body_broad_plus")
+    models = [m for m in ("generalist_state", "generalist_state_spline", "generalist_state_body_broad")
               if (m, "testset") in e]
     assert len(found) == len(models) >= 1
     for rows, model in zip(found, models):

@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-DEFAULT_CHECKPOINT = "models/generalist_state/model.pt"
+DEFAULT_CHECKPOINT = "models/generalist_state_spline/model.pt"
 
 
 def _count(low: int):

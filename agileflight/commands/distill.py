@@ -32,7 +32,7 @@ def register(sub) -> None:
                        description="Teacher-student distillation with DAgger: the student (CNN actor) flies "
                        "with a teacher-mixing schedule, the state teacher labels every visited state, the "
                        "student regresses on the aggregated dataset. Checkpoints read as training checkpoints.")
-    p.add_argument("--teacher", help="the teacher's checkpoint (a state policy), e.g. models/generalist_state/model.pt")
+    p.add_argument("--teacher", help="the teacher's checkpoint (a state policy), e.g. models/generalist_state_spline/model.pt")
     p.add_argument("--config", required=True, help="distillation YAML, e.g. configs/experiments/generalist_vision_distill.yaml")
     p.add_argument("overrides", nargs="*", help="key=value overrides (dotted keys), e.g. num_envs=64 threads=1")
     p.add_argument("--run", help="run name (default: the config's `run`)")

@@ -1,7 +1,7 @@
 # The paper's state-based generalist: one policy over a changing set of spline tracks from the
 # paper's informed generator, switched by the Kalman flatness test, with L2 (weight decay 1e-5).
 # The ablations (generalist_state_*.yaml) extend it. It trained the first committed generalist
-# (1e8 env-steps, see models/generalist_state/README.md for its figures).
+# (1e8 env-steps, see models/generalist_state_spline/README.md for its figures).
 # Reproduce: agileflight train configs/experiments/generalist_state_paper.yaml threads=1
 run: generalist_state_paper
 seed: 0

@@ -6,10 +6,12 @@
 # Why: the Kalman rule switches a track out when its reward is flat, and a track with one turn
 # the policy cannot fly is flat too; from 1.1e8 to 1.8e8 env-steps the run's out-of-family
 # validation S_pw stayed flat while the in-family one rose. 1.792e8 + 3.208e8 = 5e8 env-steps.
+# The 1.792e8 state was models/generalist_state_body_broad_plus/resume.pt as committed in 6c9c22f:
+#   mkdir -p runs/replay_start && git show 6c9c22f:models/generalist_state_body_broad_plus/resume.pt > runs/replay_start/resume.pt
 # Reproduce: agileflight train configs/experiments/generalist_state_replay.yaml threads=1 snapshot_every=10000000
 extends: generalist_state_body_broad_plus.yaml
 run: generalist_state_replay
-init_from: models/generalist_state_body_broad_plus/resume.pt
+init_from: runs/replay_start/resume.pt
 total_env_steps: 320800000
 tasks:
   replay:

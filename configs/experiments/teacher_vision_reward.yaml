@@ -1,4 +1,4 @@
-# A state teacher for the vision student: the state generalist (models/generalist_state/)
+# A state teacher for the vision student: the state generalist (models/generalist_state_spline/)
 # fine-tuned with the paper's VB reward column, whose progress term pays only as much as the
 # camera faces the next gate (the view factor rho). The state generalist keeps the next gate
 # out of the 90-degree view in a third of its flight, where the student cannot see what the
@@ -7,7 +7,7 @@
 # Reproduce: agileflight train configs/experiments/teacher_vision_reward.yaml threads=1
 extends: generalist_state_paper.yaml
 run: teacher_vision_reward
-init_from: models/generalist_state/model.pt
+init_from: models/generalist_state_spline/model.pt
 total_env_steps: 25000000
 env:
   reward:

@@ -8,7 +8,7 @@ total_env_steps: 20000000
 checkpoint_every: 25
 keep_checkpoints: 3
 snapshot_every: 0
-init_from: models/generalist_state/model.pt
+init_from: models/generalist_state_spline/model.pt
 log_every_s: 10.0
 tensorboard: true
 env:

@@ -1,13 +1,16 @@
-run: generalist_state
+run: generalist_state_body_broad_plus
 seed: 0
 device: cpu
 threads: 1
 num_envs: 1024
 rollout_steps: 100
-total_env_steps: 100000000
+total_env_steps: 500000000
 checkpoint_every: 25
 keep_checkpoints: 3
+snapshot_every: 10000000
+init_from: ''
 log_every_s: 10.0
+tensorboard: true
 env:
   sim:
     quad: uzh_racing
@@ -21,24 +24,52 @@ env:
     gate:
       frame_width: 0.25
       frame_depth: 0.1
+      clearance: 0.1
     compile: true
   reward:
+    kind: state
     progress: 1.0
     gate_pass: 1.0
+    error: 0.0
     crash: -4.0
     body_rate: -0.001
     diff_thrust: -0.0001
     diff_xy: -0.0002
     diff_z: -0.0002
     linear: 0.01
+    view: 0.0
     lowpass_hz: 6.0
   max_steps: 1500
   start_jitter:
   - 0.8
   - 0.8
   - 0.6
-  random_start_gate: 0.5
-  max_gates: 10
+  random_start_gate: 0.25
+  random_start_pose: 0.25
+  start_pose_distance:
+  - 1.5
+  - 8.0
+  start_pose_bearing_deg: 75.0
+  start_pose_height: 2.0
+  start_pose_heading_deg: 60.0
+  max_gates: 12
+  observation: state
+  observation_frame: body
+  gate_distance_cap: 10.0
+  gates_observed: 2
+  image:
+    camera:
+      width: 84
+      height: 84
+      hfov_deg: 90.0
+      tilt_deg: 30.0
+      near: 0.05
+      offset:
+      - 0.0
+      - 0.0
+      - 0.0
+    gates: 3
+    levels: []
 ppo:
   gamma: 0.99
   gae_lambda: 0.95
@@ -55,6 +86,8 @@ ppo:
   kl_target: 0.01
   weight_decay: 1.0e-05
   normalize_advantages: true
+  bptt: 25
+  compile: false
   network:
     actor_hidden:
     - 128
@@ -65,10 +98,46 @@ ppo:
     activation: tanh
     init_std: 0.5
     min_std: 0.0
+    actor: mlp
+    lstm_hidden: 128
+    cnn_channels:
+    - 16
+    - 32
+    - 32
+    cnn_kernels:
+    - 8
+    - 4
+    - 3
+    cnn_strides:
+    - 4
+    - 2
+    - 1
+    embedding: 128
+    cnn_previous_action: false
+    bf16: false
 tasks:
   tracks: []
-  generator: spline
+  generator: mix
+  mix:
+    spline: 0.3
+    spline_wide: 0.2
+    elements: 0.15
+    elements_wide: 0.1
+    elements_loops: 0.25
   generator_config: ''
+  generator_overrides:
+    elements:
+      stack_top_drop:
+      - 0.0
+      - 2.0
+    elements_wide:
+      stack_top_drop:
+      - 0.0
+      - 2.0
+    elements_loops:
+      stack_top_drop:
+      - 0.0
+      - 2.0
   pool_size: 128
   seed: 0
   testset_seed: 0
@@ -91,19 +160,13 @@ tasks:
       prior_var: 1000000.0
     random:
       p: 0.0015
-cluster:
-  router: tcp/127.0.0.1:7447
-  zenoh_config: ''
-  workers: 0
-  envs_per_worker: 0
-  max_policy_lag: 0
-  batch_steps: 0
-  batch_timeout_s: 60.0
-  weights_timeout_s: 60.0
-  lease_ms: 5000
-  max_message_mb: 512.0
-  rollout_queue_mb: 4096.0
-  task_state_every_s: 30.0
-  liveliness_grace_s: 5.0
-  status_every_s: 0.5
-  warn_every_s: 10.0
+  sequence: []
+  sequence_steps: 0
+  eap: null
+validation:
+  every: 50
+  tracks: []
+  runs: 4
+  steps: 1000
+  seed: 0
+  scale: 2
