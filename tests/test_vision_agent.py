@@ -14,7 +14,7 @@ from agileflight.render.gates import GateRenderer
 from agileflight.rl.checkpoint import load_checkpoint
 from agileflight.rl.networks import NetworkConfig
 from agileflight.rl.ppo import PPOConfig
-from agileflight.rl.vision import VisionActor
+from agileflight.rl.vision import Keypoints, VisionActor
 from agileflight.tracks.library import resolve_tracks
 from agileflight.training.config import DAggerConfig, DistillConfig, TasksConfig, TrainConfig, ValidationConfig
 from agileflight.training.dagger import GateProbe, Replay, Samples, fly_mixture, imitation_loss, regress
@@ -70,6 +70,28 @@ def test_with_cnn_previous_action_the_actor_also_sees_the_four_action_values():
     gates = obs.clone()
     gates[:, 16:] += 5.0  # the gate vectors stay the critic's
     assert torch.equal(ppo.actor(gates, img)[0], mean)
+
+
+def test_keypoints_find_where_a_channel_peaks_and_feed_the_embedding():
+    kp = Keypoints(7, 7)
+    x = torch.zeros(2, 3, 7, 7)
+    x[0, 0, 1, 5] = 30.0  # one sharp peak: row 1, column 5 -> x = 2*5/6 - 1, y = 2*1/6 - 1
+    x[1, 2, 3, 3] = 30.0  # the centre
+    out = kp(x)
+    flat, xs, ys, mean = out[:, :147], out[:, 147:150], out[:, 150:153], out[:, 153:]
+    assert out.shape == (2, 3 * 49 + 9) and torch.equal(flat, x.flatten(1))
+    assert xs[0, 0].item() == pytest.approx(2 * 5 / 6 - 1, abs=1e-4) and ys[0, 0].item() == pytest.approx(2 / 6 - 1, abs=1e-4)
+    assert xs[1, 2].item() == pytest.approx(0.0, abs=1e-4) and ys[1, 2].item() == pytest.approx(0.0, abs=1e-4)
+    assert xs[0, 1].item() == pytest.approx(0.0, abs=1e-6)  # a flat channel: the mean of the grid
+    assert mean[0, 0].item() == pytest.approx(30.0 / 49)
+    torch.manual_seed(0)
+    cfg = NetworkConfig(actor="cnn", cnn_keypoints=True)
+    enc = make_ppo(PPOConfig(network=cfg), EnvConfig(observation="vision")).actor.encoder
+    assert isinstance(enc[-3], Keypoints) and enc[-2].in_features == 32 * 49 + 3 * 32
+    img = torch.zeros(1, 1, 84, 84)
+    img[..., 10:20, 60:70] = 1.0
+    assert enc(img).shape == (1, 128)
+    assert not torch.allclose(enc(img), enc(img.roll(30, -1)))
 
 
 def test_the_env_renders_the_image_of_the_returned_observation_and_keeps_the_state_path():

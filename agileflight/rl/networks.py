@@ -30,6 +30,10 @@ class NetworkConfig:
     cnn_kernels: list[int] = field(default_factory=lambda: [8, 4, 3])
     cnn_strides: list[int] = field(default_factory=lambda: [4, 2, 1])
     embedding: int = 128  # the paper's 128-value image embedding
+    # with actor: cnn, the embedding also sees where each last-layer channel peaks (a spatial
+    # soft-argmax, x and y in [-1, 1], and the channel's mean): keypoints locate a gate's edges
+    # between the cells of the 7 x 7 map, where the flattened map only says which cells fire
+    cnn_keypoints: bool = False
     # with actor: cnn, the actor also sees its previous action beside [R~, v, w] (the paper's
     # vision actor does not list it; a distilled student needs it: the state teacher's action
     # follows its own previous one, which the image does not show)

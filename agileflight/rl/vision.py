@@ -19,8 +19,28 @@ from torch import nn
 from agileflight.rl.networks import NetworkConfig, mlp, run_net
 
 
+class Keypoints(nn.Module):
+    """[B, C, H, W] -> [B, C * H * W + 3 C]: the flattened map, and per channel its spatial
+    soft-argmax (the softmax-weighted mean pixel position, x and y in [-1, 1]; Levine et al.
+    2016, "End-to-end training of deep visuomotor policies") and its mean activation, which
+    says whether the feature is in view at all. The softmax's temperature is learned."""
+
+    def __init__(self, height: int, width: int):
+        super().__init__()
+        ys, xs = torch.meshgrid(torch.linspace(-1.0, 1.0, height), torch.linspace(-1.0, 1.0, width), indexing="ij")
+        self.register_buffer("xs", xs.reshape(-1), persistent=False)
+        self.register_buffer("ys", ys.reshape(-1), persistent=False)
+        self.log_temperature = nn.Parameter(torch.zeros(()))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        f = x.flatten(2)  # [B, C, H*W]
+        p = torch.softmax(f / self.log_temperature.exp(), -1)
+        return torch.cat([f.flatten(1), p @ self.xs, p @ self.ys, f.mean(-1)], -1)
+
+
 def encoder(cfg: NetworkConfig, height: int, width: int) -> nn.Sequential:
-    """Convolutions (ReLU after each) -> flatten -> linear -> ReLU: [B, 1, H, W] -> [B, embedding]."""
+    """Convolutions (ReLU after each) -> flatten (and keypoints, `cnn_keypoints`) -> linear -> ReLU:
+    [B, 1, H, W] -> [B, embedding]."""
     layers, c_in, h, w = [], 1, height, width
     for c, k, s in zip(cfg.cnn_channels, cfg.cnn_kernels, cfg.cnn_strides):
         conv = nn.Conv2d(c_in, c, k, stride=s)
@@ -30,10 +50,11 @@ def encoder(cfg: NetworkConfig, height: int, width: int) -> nn.Sequential:
         c_in, h, w = c, (h - k) // s + 1, (w - k) // s + 1
         if h < 1 or w < 1:
             raise ValueError(f"network.cnn_*: a {height}x{width} image is smaller than the convolutions need")
-    lin = nn.Linear(c_in * h * w, cfg.embedding)
+    features = c_in * h * w + (3 * c_in if cfg.cnn_keypoints else 0)
+    lin = nn.Linear(features, cfg.embedding)
     nn.init.orthogonal_(lin.weight, math.sqrt(2))
     nn.init.zeros_(lin.bias)
-    return nn.Sequential(*layers, nn.Flatten(), lin, nn.ReLU())
+    return nn.Sequential(*layers, Keypoints(h, w) if cfg.cnn_keypoints else nn.Flatten(), lin, nn.ReLU())
 
 
 class VisionActor(nn.Module):
