@@ -417,6 +417,11 @@ REPLAY_TEXT = ("The development set's gain did not carry over to the out-of-fami
 
 DEV_MODELS = {70: " (`models/generalist_state/step_0070M.pt`)", 500: " (the final, `models/generalist_state/`)"}
 
+
+def snapshot_label(millions: int) -> str:
+    """A snapshot of the 5·10^8 run in the development tables, the committed ones named."""
+    return f"the three together, at {steps_label(millions)}" + DEV_MODELS.get(millions, "")
+
 FINAL_ROWS = (
     ("the three together at 7·10^7 (`models/generalist_state/step_0070M.pt`, the development pick until 5·10^8)",
      ROOT / "docs" / "ablation_body_broad_plus", "eval_step_0070M_testset"),
@@ -480,18 +485,14 @@ def plus_runs() -> list[str]:
         ("`models/generalist_state_body_broad/` (8.7·10^7)", plus / "eval_body_broad_model_dev7.json"),
         ("the three together, validation pick within 5·10^7", plus / "eval_best_val_dev7.json"),
         ("the three together, at 5·10^7", plus / "eval_final_dev7.json"),
-        *[(f"the three together, at {steps_label(m)}" + DEV_MODELS.get(m, ""),
-           path) for m, path in snapshots(plus, "dev7") if m != 50],  # 5e7's is eval_final_dev7.json
+        *[(snapshot_label(m), path) for m, path in snapshots(plus, "dev7") if m != 50],  # 5e7's is eval_final_dev7.json
         ("the three together, the mean of its 4, 5 and 6·10^7 weights", plus / "eval_avg_40_60_dev7.json"),
         ("three gates, validation pick", g3 / "eval_best_val_dev7.json"),
         ("three gates, final (5·10^7)", g3 / "eval_final_dev7.json")])
     if dev:
         lines += ["", "On the development set:", "", DEV_SET, "", *dev, "", DEV_TEXT, "", *stage_table(FINAL_ROWS),
-                  "", FINAL_TEXT, "", *two_dev_table(
-                      [("the three together, at 7·10^7" + DEV_MODELS[70], plus / "eval_step_0070M_dev7.json",
-                        plus / "eval_model_dev8.json")]
-                      + [(f"the three together, at {steps_label(m)}" + DEV_MODELS.get(m, ""), path,
-                          plus / f"eval_step_{m:04d}M_dev8.json") for m, path in snapshots(plus, "dev7")])]
+                  "", FINAL_TEXT, "", *two_dev_table([(snapshot_label(m), path, plus / f"eval_step_{m:04d}M_dev8.json")
+                                                     for m, path in snapshots(plus, "dev7")])]
     replay = stage_table(REPLAY_ROWS)
     if replay:
         lines += ["", "### Failed-track replay", "", REPLAY_INTRO, "", *replay, "", REPLAY_TEXT]
@@ -530,7 +531,8 @@ def two_dev_table(rows) -> list[str]:
 def domain_randomization() -> list[str]:
     plus, dr = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_dr"
     table = two_dev_table([
-        ("`models/generalist_state/` (7·10^7, the start)", plus / "eval_step_0070M_dev7.json", plus / "eval_model_dev8.json"),
+        ("`models/generalist_state/` (7·10^7, the start)", plus / "eval_step_0070M_dev7.json",
+         plus / "eval_step_0070M_dev8.json"),
         *[(f"randomized, {steps_label(m)} env-steps after it", path, dr / f"eval_step_{m:04d}M_dev8.json")
           for m, path in snapshots(dr, "dev7")]])
     return ["", "### Randomized dynamics", "", DR_INTRO, "", *table, "", DR_TEXT] if table else []

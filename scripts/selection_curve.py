@@ -7,7 +7,7 @@ dashed line marks the snapshot with the highest development success, a solid one
 committed model (`--pick`, its env-steps in millions) where that is another.
 
     python scripts/selection_curve.py --metrics models/generalist_state/metrics.jsonl \
-        --evals 'docs/ablation_body_broad_plus/eval_step_*M_dev7.json' --pick 70 --out models/generalist_state/selection.png
+        --evals 'docs/ablation_body_broad_plus/eval_step_*M_dev7.json' --pick 500 --out models/generalist_state/selection.png
 """
 from __future__ import annotations
 
@@ -43,17 +43,18 @@ def plot(metrics: Path, pattern: str, out: Path, label: str, pick: float | None 
 
     dev = development_points(pattern)
     val = [r for r in read_metrics(metrics) if "val_oof_s_pw" in r]
+    val_steps = [r["env_steps"] / 1e6 for r in val]
     steps = [s / 1e6 for s, _, _ in dev]
     best = max(range(len(dev)), key=lambda i: dev[i][1])
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.2))
     a.plot(steps, [100 * x for _, x, _ in dev], "o-", color="C3", label=f"development set ({label})")
-    a.plot([r["env_steps"] / 1e6 for r in val], [100 * r["val_oof_success"] for r in val], ".-", color="C1",
+    a.plot(val_steps, [100 * r["val_oof_success"] for r in val], ".-", color="C1",
            alpha=0.6, label="the run's validation, out of family")
     a.set_ylabel("out-of-family success [%]")
     b.plot(steps, [x for _, _, x in dev], "o-", color="C3", label=f"development set ({label})")
-    b.plot([r["env_steps"] / 1e6 for r in val], [r["val_oof_s_pw"] for r in val], ".-", color="C1", alpha=0.6,
+    b.plot(val_steps, [r["val_oof_s_pw"] for r in val], ".-", color="C1", alpha=0.6,
            label="validation, out of family")
-    b.plot([r["env_steps"] / 1e6 for r in val], [r["val_in_s_pw"] for r in val], ".-", color="C0", alpha=0.6,
+    b.plot(val_steps, [r["val_in_s_pw"] for r in val], ".-", color="C0", alpha=0.6,
            label="validation, in family")
     b.set_ylabel("S_pw")
     for ax in (a, b):
