@@ -499,7 +499,7 @@ def plus_runs() -> list[str]:
     return lines + domain_randomization()
 
 
-DR_INTRO = ("`generalist_state_dr.yaml` continues `models/generalist_state/` (the 7·10^7 snapshot) for 5·10^7 "
+DR_INTRO = ("`generalist_state_dr.yaml` continues the 7·10^7 snapshot (`models/generalist_state/step_0070M.pt`) for 5·10^7 "
             "env-steps with each slot's drone drawn once within ±10 % of mass, inertia and thrust and ±20 % of drag "
             "(`env.sim.randomization`; evaluation flies the nominal drone), learning rate 3·10^-4 (the run's own at "
             "7·10^7), everything else the run's: a policy that cannot know its exact thrust-to-weight ratio might "
@@ -531,7 +531,7 @@ def two_dev_table(rows) -> list[str]:
 def domain_randomization() -> list[str]:
     plus, dr = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_dr"
     table = two_dev_table([
-        ("`models/generalist_state/` (7·10^7, the start)", plus / "eval_step_0070M_dev7.json",
+        ("`models/generalist_state/step_0070M.pt` (7·10^7, the start)", plus / "eval_step_0070M_dev7.json",
          plus / "eval_step_0070M_dev8.json"),
         *[(f"randomized, {steps_label(m)} env-steps after it", path, dr / f"eval_step_{m:04d}M_dev8.json")
           for m, path in snapshots(dr, "dev7")]])

@@ -1,5 +1,5 @@
 # Domain randomization for out-of-family robustness: the three together's committed
-# 7e7-env-step model (models/generalist_state/) continued for 5e7 env-steps
+# 7e7-env-step snapshot (models/generalist_state/step_0070M.pt) continued for 5e7 env-steps
 # with each slot's drone drawn once within +-10 % of mass, inertia and thrust and +-20 % of
 # drag (env.sim.randomization; evaluation flies the nominal drone). The unseen families crash
 # where a faster lap arrives too late in the turn onto a gate; a policy that cannot know
@@ -14,7 +14,7 @@
 #       --runs 25 --seed 0 --json docs/ablation_dr/eval_step_${m}M_dev$d.json
 extends: generalist_state_body_broad_plus.yaml
 run: generalist_state_dr
-init_from: models/generalist_state/model.pt
+init_from: models/generalist_state/step_0070M.pt
 total_env_steps: 50000000
 snapshot_every: 10000000
 env:
