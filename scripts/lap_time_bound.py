@@ -2,7 +2,7 @@
 of a point mass with the drone's thrust.
 
     pip install -e '.[analysis]'     # casadi (IPOPT)
-    python scripts/lap_time_bound.py splits [--quad uzh_racing] [--json OUT] [--plot OUT.png]
+    python scripts/lap_time_bound.py splits [--quad uzh_racing] [--json OUT] [--plot OUT.png] [--through-centres]
 
 The point mass has the drone's mass, its total thrust (4 x thrust_max) pointing in any
 direction, gravity and isotropic linear drag (the smallest body coefficient). Solved as a
@@ -12,7 +12,9 @@ radius inside the opening, stay inside the track's bounds, and end with the posi
 velocity it started with (a flying lap, as lap times are measured from gate 0 to gate 0).
 A quadrotor must also turn its thrust vector (body rates, motor lag), so every lap the
 simulator can fly is feasible here: no policy on this drone beats this time. It shows how
-close to a published lap time the drone can come.
+close to a published lap time the drone can come. With --through-centres the lap must pass
+every gate through its centre: the fastest a drone can fly that is drawn to the centres, as
+the paper's progress reward (toward the gate's centre) draws it.
 """
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ NODES = 40  # per gate-to-gate segment
 
 
 def point_mass_lap(track: Track, mass: float, thrust: float, radius: float, drag: float,
-                   min_normal_speed: float = 1.0) -> dict:
+                   min_normal_speed: float = 1.0, through_centres: bool = False) -> dict:
     try:
         import casadi as ca
     except ImportError:
@@ -43,6 +45,8 @@ def point_mass_lap(track: Track, mass: float, thrust: float, radius: float, drag
     half = track.gate_size / 2 - radius
     if half <= 0:
         raise SystemExit(f"{track.name}: the drone (radius {radius} m) does not fit a {track.gate_size} m gate")
+    if through_centres:
+        half = 0.0
     lo, hi = track.bounds[:3] + radius, track.bounds[3:] - radius
     G = len(track.positions)
     opti = ca.Opti()
@@ -96,6 +100,7 @@ def main() -> None:
     ap.add_argument("--no-drag", action="store_true", help="leave drag out")
     ap.add_argument("--json", help="write the results here")
     ap.add_argument("--plot", help="PNG of the optimal lines on each track (top view)")
+    ap.add_argument("--through-centres", action="store_true", help="pass every gate through its centre")
     args = ap.parse_args()
     q = load_quad(args.quad)
     drag = 0.0 if args.no_drag else float(min(q.drag))
@@ -103,13 +108,14 @@ def main() -> None:
     print(f"{args.quad}: {q.mass} kg, thrust <= {thrust:.1f} N, drag {drag} N s/m, radius {q.radius} m")
     results = []
     for track in resolve_tracks(args.tracks):
-        pm = point_mass_lap(track, q.mass, thrust, q.radius, drag)
+        pm = point_mass_lap(track, q.mass, thrust, q.radius, drag, through_centres=args.through_centres)
         results.append((track, pm))
         print(f"  {track.name:<16} lap >= {pm['lap_s']:.3f} s (top speed {pm['top_speed_m_s']:.1f} m/s, "
               f"mean {pm['mean_speed_m_s']:.1f} m/s)")
     if args.json:
         clean = lambda r: {k: v for k, v in r.items() if not k.startswith("_")}  # noqa: E731
         out = {"quad": args.quad, "mass": q.mass, "thrust_n": thrust, "drag": drag, "radius": q.radius,
+               "through_centres": args.through_centres,
                "tracks": [clean(pm) for _, pm in results]}
         Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
     if args.plot:

@@ -154,3 +154,51 @@ def test_bad_action_shape():
     env.reset()
     with pytest.raises(ValueError, match="action"):
         env.step(torch.zeros(2, 4))
+
+
+def test_opening_distance_by_hand():
+    from agileflight.sim.gates import opening_distance
+    center = torch.tensor([[0.0, 0.0, 3.0]]).expand(4, 3)
+    yaw = torch.zeros(4)
+    half = torch.full((4,), 0.45)
+    pos = torch.tensor([[-2.0, 0.0, 3.0],     # straight in front of the centre: 2 m
+                        [-1.0, 1.0, 3.0],     # 1 m in front, 1 m left: 0.55 m beyond the square's edge
+                        [0.0, 0.3, 3.2],      # inside the square, in its plane: 0
+                        [3.0, -0.45, 2.0]])   # behind it, 0.55 m below its lower edge
+    expected = [2.0, math.hypot(1.0, 0.55), 0.0, math.hypot(3.0, 0.55)]
+    assert opening_distance(pos, center, yaw, half).tolist() == pytest.approx(expected, abs=1e-6)
+    # the pass direction turns the square with it: the gate facing +y has its sides along x
+    d = opening_distance(torch.tensor([[1.0, -1.0, 3.0]]), center[:1], torch.tensor([math.pi / 2]), half[:1])
+    assert d.item() == pytest.approx(math.hypot(1.0, 0.55), abs=1e-6)
+
+
+def test_progress_to_the_opening_pays_an_off_centre_pass_in_full():
+    """From 1 m in front of gate 0 through its plane: toward the centre, a pass 0.4 m to the
+    side earns less progress than a centred one; toward the opening (0.75 - 0.15 m of half
+    side) both earn the same 0.95 m."""
+    def progress(progress_to, lateral):
+        cfg = EnvConfig(start_jitter=(0, 0, 0), reward=RewardConfig(progress_to=progress_to))
+        env = RacingEnv(cfg, [line_track()])
+        env.reset(training=False)
+        start = torch.tensor([[-1.0, lateral, 3.0]])
+        env.dist[0] = env._gate_distance(start, env.next_gate, torch.arange(1))[0]
+        total = 0.0
+        for x in (-0.5, 0.05):  # each step moves 0.1 m; the second crosses the gate's plane
+            s = env.sim.state  # the simulator's state is a new object after each step
+            s.pos[0] = torch.tensor([x - 0.1, lateral, 3.0])
+            s.vel[0] = torch.tensor([5.0, 0.0, 0.0])
+            s.quat[0] = torch.tensor([1.0, 0, 0, 0])
+            s.omega[0] = 0.0
+            a = torch.zeros(1, 4)
+            a[0, 0] = env.hover_action[0]
+            _, _, _, _, info = env.step(a)
+            total += info["terms"]["progress"][0].item()
+        assert info["passed"][0]
+        return total
+
+    assert progress("centre", 0.0) == pytest.approx(0.95, abs=0.01)
+    assert progress("centre", 0.4) == pytest.approx(math.hypot(1.0, 0.4) - math.hypot(0.05, 0.4), abs=0.01)
+    assert progress("opening", 0.0) == pytest.approx(0.95, abs=0.01)
+    assert progress("opening", 0.4) == pytest.approx(0.95, abs=0.01)
+    with pytest.raises(ValueError, match="progress_to"):
+        RewardConfig(progress_to="edge")

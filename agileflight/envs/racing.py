@@ -26,6 +26,7 @@ from agileflight.envs.reward import TERMS, RewardConfig, StepOutcome, reward_ter
 from agileflight.envs.vision_reward import view_quality, vision_reward_terms
 from agileflight.render.camera import in_view
 from agileflight.render.gates import GateImageConfig, GateRenderer
+from agileflight.sim.gates import opening_distance
 from agileflight.sim.model import QuadParams, Randomization, load_quad
 from agileflight.sim.simulator import SimConfig, Simulator
 from agileflight.tracks.batch import stack_tracks
@@ -210,8 +211,7 @@ class RacingEnv:
         hover[:, 0] = self.hover_action[idx]
         self.action[idx] = hover
         self.action_filtered[idx] = hover
-        rows = torch.arange(self.num, device=self.device)
-        self.dist[idx] = (self.gates.centers[rows, self.next_gate][idx] - pos).norm(dim=-1)
+        self.dist[idx] = self._gate_distance(pos, self.next_gate[idx], idx)
         self.last_gate0[idx] = -1.0
         self.ep_return[idx] = 0.0
         self.ep_gates[idx] = 0
@@ -277,6 +277,15 @@ class RacingEnv:
         self._render()
         return self._obs
 
+    def _gate_distance(self, pos: torch.Tensor, gate: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
+        """Distance [M] from pos [M, 3] of slots `rows` to their gate `gate` [M], as the progress
+        term measures it (reward.progress_to)."""
+        center = self.gates.centers[rows, gate]
+        if self.cfg.reward.progress_to == "centre":
+            return (center - pos).norm(dim=-1)
+        half = self.gates.half_size[rows] - self.sim.params.radius - self.cfg.sim.gate.clearance
+        return opening_distance(pos, center, self.gates.yaws[rows, gate], half.clamp(min=0.0))
+
     # ---------------------------------------------------------------- step
     def action_to_command(self, action: torch.Tensor) -> torch.Tensor:
         """[-1, 1]^4 -> collective thrust in [0, 4 thrust_max] and body rates scaled by max_rates."""
@@ -296,7 +305,7 @@ class RacingEnv:
         crashed = ev.crashed
 
         # progress is measured to the gate that was next before the step
-        dist_after = (self.gates.centers[rows, self.next_gate] - s.pos).norm(dim=-1)
+        dist_after = self._gate_distance(s.pos, self.next_gate, rows)
         b = self.cfg.reward.lowpass_gain(self.dt)
         self.action_filtered = self.action_filtered + b * (action - self.action_filtered)
         rc = self.cfg.reward
@@ -326,7 +335,7 @@ class RacingEnv:
         self.last_gate0 = torch.where(through0, t_now, self.last_gate0)
         self.ep_gates += ev.passed.long()
         self.next_gate = upcoming
-        self.dist = (self.gates.centers[rows, self.next_gate] - s.pos).norm(dim=-1)
+        self.dist = self._gate_distance(s.pos, self.next_gate, rows)
         self.ep_return += reward
         for k, v in terms.items():
             self.ep_terms[k] += v

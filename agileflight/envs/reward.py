@@ -26,6 +26,7 @@ SB_WEIGHTS = {"progress": 1.0, "gate_pass": 1.0, "error": 0.0, "crash": -4.0, "b
 VB_WEIGHTS = {"progress": 0.8, "gate_pass": 4.0, "error": -1.0, "crash": -4.0, "body_rate": -0.01,
               "diff_thrust": -0.05, "diff_xy": -0.01, "diff_z": -0.01, "linear": 0.01}
 KINDS = {"state": SB_WEIGHTS, "vision": VB_WEIGHTS}
+PROGRESS_TARGETS = ("centre", "opening")
 
 
 @dataclass
@@ -33,7 +34,14 @@ class RewardConfig:
     """Weights left out (None) take the column of `kind`; a weight given explicitly wins."""
 
     kind: str = "state"  # state (SB column) | vision (VB column and formulas)
-    progress: float | None = None  # lambda_prog: per metre of approach to the next gate centre
+    progress: float | None = None  # lambda_prog: per metre of approach to the next gate (progress_to)
+    # what the progress term measures the approach to: "centre", the gate's centre (the paper);
+    # "opening", the nearest point through which the drone may pass the gate cleanly (the
+    # opening less the drone's radius and the frame clearance). Toward the centre, a pass e
+    # metres off it earns e less progress, a bias toward the centre that costs the point-mass
+    # lap on SplitS 0.38 s (models/st_splits/README.md); toward the opening every clean pass
+    # has travelled the same distance. Not in the paper
+    progress_to: str = "centre"
     gate_pass: float | None = None  # lambda_pass: SB times (1 - e / w_g); VB plus lambda_error e
     error: float | None = None  # lambda_error (VB only): per metre of traversal error e
     crash: float | None = None  # lambda_crash
@@ -50,6 +58,8 @@ class RewardConfig:
 
     def __post_init__(self) -> None:
         require(self.kind in KINDS, "kind", f"unknown {self.kind!r} (known: {', '.join(KINDS)})")
+        require(self.progress_to in PROGRESS_TARGETS, "progress_to",
+                f"unknown {self.progress_to!r} (known: {', '.join(PROGRESS_TARGETS)})")
         require(self.lowpass_hz > 0, "lowpass_hz", f"must be positive, got {self.lowpass_hz}")
         require(self.view <= 0, "view", f"a penalty: must be <= 0, got {self.view}")
         for f in fields(self):
@@ -69,7 +79,7 @@ class StepOutcome:
     """What one control step did, per drone, as the reward terms read it (one set of named
     tensors instead of eleven positional ones that are easy to swap)."""
 
-    dist_before: torch.Tensor  # [N] distance to the centre of the gate that was next before the step
+    dist_before: torch.Tensor  # [N] distance to the gate that was next before the step (progress_to)
     dist_after: torch.Tensor  # [N] the same distance after the step
     passed: torch.Tensor  # [N] bool: that gate was passed in this step
     error: torch.Tensor  # [N] traversal error [m] where passed

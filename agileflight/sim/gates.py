@@ -92,6 +92,20 @@ def frame_distance(u, a, b, half: torch.Tensor, geo: GateGeometry) -> torch.Tens
     return torch.where(m < h, d_inner, torch.where(m > outer, d_outer, du))
 
 
+def opening_distance(pos: torch.Tensor, center: torch.Tensor, yaw: torch.Tensor, half: torch.Tensor) -> torch.Tensor:
+    """Distance [N] from points pos [N, 3] to the square of half side `half` [N] centred at
+    `center` [N, 3] in the vertical plane across the pass direction `yaw` [N]: the set of
+    points through which a drone passes the gate cleanly when half is the opening less its
+    radius."""
+    rel = pos - center
+    c, s = torch.cos(yaw), torch.sin(yaw)
+    u = rel[:, 0] * c + rel[:, 1] * s
+    a = -rel[:, 0] * s + rel[:, 1] * c
+    ea = (a.abs() - half).clamp(min=0.0)
+    eb = (rel[:, 2].abs() - half).clamp(min=0.0)
+    return torch.sqrt(u * u + ea * ea + eb * eb)
+
+
 @dataclass
 class GateEvents:
     passed: torch.Tensor  # [N] bool: the next gate was passed cleanly this step
