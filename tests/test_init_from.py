@@ -45,3 +45,31 @@ def test_init_from_a_different_network_is_an_error_naming_the_layer(tmp_path):
                 ppo={"minibatch": 80, "epochs": 1, "network": {"actor_hidden": [64, 32], "critic_hidden": [32, 32]}})
     with pytest.raises(ValueError, match=r"actor layer net\.0\.weight has shape \(32, 40\).*\(64, 40\)"):
         Trainer(wide, runs_dir=tmp_path, quiet=True)
+
+
+def test_critic_warmup_holds_the_actor_and_init_from_std_sets_its_std(tmp_path):
+    Trainer(_cfg("src"), runs_dir=tmp_path, quiet=True).train()
+    src_path = tmp_path / "src" / "checkpoints" / "latest.pt"
+    src = load_checkpoint(src_path)["ppo"]
+
+    def fine_tune(run, total):
+        cfg = _cfg(run, init_from=str(src_path), init_from_std=0.05, critic_warmup=1, total_env_steps=total,
+                   ppo={"minibatch": 80, "epochs": 1, "lr": 2e-4, "lr_schedule": "adaptive",
+                        "network": {"actor_hidden": [32, 32], "critic_hidden": [32, 32]}})
+        t = Trainer(cfg, runs_dir=tmp_path, quiet=True)
+        assert torch.allclose(t.ppo.actor.log_std.exp(), torch.full((4,), 0.05))
+        t.train()
+        return t
+
+    warm = fine_tune("warm", 80)  # one iteration: the warm-up alone
+    assert warm.ppo.version == 1
+    actor = warm.ppo.actor.state_dict()
+    assert all(torch.equal(actor[k], src["actor"][k]) for k in actor if k != "log_std")
+    critic = warm.ppo.critic.state_dict()
+    assert not all(torch.equal(critic[k], src["critic"][k]) for k in critic)
+    assert warm.ppo.lr == 2e-4  # the adaptive schedule waits for the actor
+    on = fine_tune("on", 160)  # and the second iteration moves the actor
+    actor = on.ppo.actor.state_dict()
+    assert not all(torch.equal(actor[k], src["actor"][k]) for k in actor if k != "log_std")
+    with pytest.raises(ValueError, match="critic_warmup"):
+        _cfg("bad", critic_warmup=-1)

@@ -16,6 +16,7 @@ carries them as uint8 and each minibatch turns its own into floats.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -185,6 +186,7 @@ class PPO:
         self.optimizer = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, weight_decay=cfg.weight_decay)
         self.lr = cfg.lr
         self.version = 0  # number of updates made; the policy version of published weights
+        self._train_actor = True  # this update's (update(train_actor=...))
         # every minibatch has the same size, so one graph serves the whole run (two with lag weights)
         self._minibatch_loss = torch.compile(self._losses, dynamic=False) if cfg.compile else self._losses
 
@@ -242,8 +244,12 @@ class PPO:
         if self.cfg.lr_schedule == "linear":
             self.lr = max(self.cfg.lr * (1.0 - fraction), self.cfg.lr_min)
 
-    def update(self, r: Rollout) -> dict:
+    def update(self, r: Rollout, train_actor: bool = True) -> dict:
+        """One PPO update on a rollout. train_actor=False fits the critic alone (the policy
+        loss and entropy left out, the learning rate held): a warm-up for a critic that did
+        not learn with its actor, as a distilled student's."""
         cfg = self.cfg
+        self._train_actor = train_actor
         dev = self.device
         obs = r.obs.to(dev)
         self.norm.update(obs)
@@ -371,7 +377,9 @@ class PPO:
     def _gradient_step(self, pg_loss, v_loss, entropy, ratio, log_ratio, stats: dict) -> None:
         """One optimizer step on the minibatch's losses, the adaptive lr, and the stats sums."""
         cfg = self.cfg
-        loss = pg_loss + cfg.value_coef * v_loss - cfg.entropy_coef * entropy
+        loss = cfg.value_coef * v_loss
+        if self._train_actor:
+            loss = loss + pg_loss - cfg.entropy_coef * entropy
 
         for g in self.optimizer.param_groups:
             g["lr"] = self.lr
@@ -383,7 +391,7 @@ class PPO:
         with torch.no_grad():
             kl = ((ratio - 1) - log_ratio).mean().item()
             clip_frac = ((ratio - 1).abs() > cfg.clip).float().mean().item()
-        if cfg.lr_schedule == "adaptive":
+        if cfg.lr_schedule == "adaptive" and self._train_actor:
             # keep each step's policy change near the KL target
             if kl > 2.0 * cfg.kl_target:
                 self.lr = max(self.lr / 1.5, cfg.lr_min)
@@ -424,6 +432,12 @@ class PPO:
                 raise ValueError(f"{source}: {part} layer {extra[0]} is not in this config's network")
             net.load_state_dict(theirs)
         self.norm.load_state_dict(d["norm"])
+
+    def set_action_std(self, std: float) -> None:
+        """Set the actor's action standard deviation (every action dimension)."""
+        require(std > 0, "std", f"must be positive, got {std}")
+        with torch.no_grad():
+            self.actor.log_std.fill_(math.log(std))
 
     def state_dict(self) -> dict:
         return {"actor": self.actor.state_dict(), "critic": self.critic.state_dict(),

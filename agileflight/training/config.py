@@ -103,6 +103,13 @@ class TrainConfig:
     keep_checkpoints: int = 3
     snapshot_every: int = 0  # env-steps; a permanent checkpoints/step_<N>M.pt each time (0 = off)
     init_from: str = ""  # a checkpoint whose networks and normalizer start this run (fine-tuning)
+    # > 0: the action std the run starts with after init_from (a distilled student's std was
+    # never trained: it is its network's init_std); 0: the source's
+    init_from_std: float = 0.0
+    # iterations at the start in which only the critic learns (the actor held): after init_from
+    # from a distilled student, whose critic never learned, advantages from an untrained critic
+    # would move a policy that flies
+    critic_warmup: int = 0
     log_every_s: float = 10.0
     tensorboard: bool = True  # event files beside metrics.jsonl when the tensorboard extra is installed
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -114,6 +121,8 @@ class TrainConfig:
         require(self.num_envs > 0, "num_envs", "must be positive")
         require(self.rollout_steps > 0, "rollout_steps", "must be positive")
         require(self.total_env_steps > 0, "total_env_steps", "must be positive")
+        require(self.init_from_std >= 0, "init_from_std", f"must be >= 0 (0: the source's), got {self.init_from_std}")
+        require(self.critic_warmup >= 0, "critic_warmup", f"must be >= 0, got {self.critic_warmup}")
         check_observation(self.env, self.ppo)
 
 

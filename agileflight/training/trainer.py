@@ -52,6 +52,8 @@ class Trainer:
         elif cfg.init_from:
             source = load_checkpoint(cfg.init_from)
             self.ppo.init_from(source["ppo"], source=f"init_from {cfg.init_from}")
+            if cfg.init_from_std > 0:
+                self.ppo.set_action_std(cfg.init_from_std)
             with open(self.dir / "metrics.jsonl", "a") as f:  # where this run's networks came from
                 f.write(json.dumps({"iteration": 0, "env_steps": 0, "time": time.time(), "init_from": cfg.init_from,
                                     "init_from_env_steps": int(source.get("env_steps", 0))}) + "\n")
@@ -102,7 +104,7 @@ class Trainer:
                         self.memory[1][list(switched)] = True  # a new track is a new episode
                 t1 = time.perf_counter()
                 self.ppo.set_progress(self.env_steps / cfg.total_env_steps)
-                upd = self.ppo.update(rollout)
+                upd = self.ppo.update(rollout, train_actor=self.iteration >= cfg.critic_warmup)
                 t2 = time.perf_counter()
                 t_collect += t1 - t0
                 t_update += t2 - t1
