@@ -100,6 +100,23 @@ def test_update_counts_versions_and_weight_decay_shrinks_weights():
     assert norms[1] < norms[0]
 
 
+def test_update_norm_false_holds_the_normalizer_and_train_actor_false_the_actor():
+    held = PPO(3, 2, PPOConfig(minibatch=16, epochs=2, update_norm=False))
+    before = held.norm.state_dict()
+    held.update(tiny_rollout())
+    assert torch.equal(held.norm.mean, before["mean"]) and held.norm.count == before["count"]
+    moving = PPO(3, 2, PPOConfig(minibatch=16, epochs=2))
+    moving.update(tiny_rollout())
+    assert moving.norm.count > before["count"]
+    actor = {k: v.clone() for k, v in held.actor.state_dict().items()}
+    critic = {k: v.clone() for k, v in held.critic.state_dict().items()}
+    lr = held.lr
+    held.update(tiny_rollout(), train_actor=False)
+    assert all(torch.equal(held.actor.state_dict()[k], v) for k, v in actor.items())
+    assert not all(torch.equal(held.critic.state_dict()[k], v) for k, v in critic.items())
+    assert held.lr == lr
+
+
 def test_bf16_networks_stay_float32_and_near_their_float32_twins():
     torch.manual_seed(0)
     fp32 = PPO(3, 2, PPOConfig(minibatch=16, epochs=1))

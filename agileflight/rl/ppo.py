@@ -47,6 +47,10 @@ class PPOConfig:
     kl_target: float = 0.01
     weight_decay: float = 0.0  # the paper's L2 knob (Adam weight decay); 1e-5 for the generalist
     normalize_advantages: bool = True
+    # fold each rollout's observations into the input normalizer; false holds its statistics, as
+    # a distilled student needs (it regressed its labels on fixed statistics, from only 12,800
+    # samples, which each update's rollout would move halfway)
+    update_norm: bool = True
     bptt: int = 25  # with network.actor: lstm, steps per truncated-BPTT chunk
     # torch.compile the MLP actor's minibatch loss (forward and backward): about 15 s once per
     # process, then fused element-wise work (tanh and its gradient, the Gaussian log-probability)
@@ -252,7 +256,8 @@ class PPO:
         self._train_actor = train_actor
         dev = self.device
         obs = r.obs.to(dev)
-        self.norm.update(obs)
+        if cfg.update_norm:
+            self.norm.update(obs)
 
         values = self._values(obs)
         # the value of the next observation: the next row's, the last row's from last_obs

@@ -3,7 +3,9 @@
 # DAgger's is the imitation loss averaged over its dataset (docs/vision.md: lower losses flew no
 # better). The student's critic never learned and its action std is its network's init (0.5), so
 # the run starts at a std of 0.05 and fits the critic alone for 10 iterations before the actor
-# moves, at the paper's fine-tuning rate (2e-4, which the adaptive schedule may lower).
+# moves. Its input normalizer holds the statistics the student regressed on (from 12,800
+# samples, which each rollout would move halfway). At 2e-4 the first actor update moved the
+# policy by a KL of 21 (the std is small): the rate starts at 1e-5 and the KL target sets it.
 # The student's camera, network and tracks (generalist_vision_distill.yaml); Kalman switching.
 # Reproduce: agileflight train configs/experiments/generalist_vision_ppo_ft.yaml threads=1
 extends: generalist_vision_ppo.yaml
@@ -19,8 +21,10 @@ env:
     camera:
       hfov_deg: 120.0
 ppo:
-  lr: 2.0e-4
-  lr_max: 2.0e-4
+  update_norm: false
+  lr: 1.0e-5
+  lr_min: 1.0e-6
+  lr_max: 1.0e-4
   network:
     cnn_previous_action: true
 validation:
