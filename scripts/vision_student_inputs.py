@@ -17,7 +17,7 @@ the distillation config's training tracks and reports:
     python scripts/vision_student_inputs.py --teacher models/generalist_state_spline/model.pt \\
         --hfov 90 120 --cnn-steps 1500 --bc-tracks 12 --json docs/vision_student_inputs.json
     python scripts/vision_student_inputs.py --config configs/experiments/generalist_vision.yaml \\
-        --teacher models/generalist_vision/teacher.pt --student models/generalist_vision/model.pt \\
+        --teacher models/generalist_vision_body_broad/teacher.pt --student models/generalist_vision_body_broad/model.pt \\
         --hfov 120 --iterations 12 --json docs/vision_student_own_flight.json
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-# PPO fine-tuning of the distilled vision student (models/generalist_vision/model.pt) from pixels
+# PPO fine-tuning of the distilled vision student (models/generalist_vision_body_broad/model.pt) from pixels
 # with the paper's asymmetric critic and VB reward: the objective is the flight itself, where
 # DAgger's is the imitation loss averaged over its dataset (docs/vision.md: lower losses flew no
 # better). The student's critic never learned and its action std is its network's init (0.5), so
@@ -10,7 +10,7 @@
 # Reproduce: agileflight train configs/experiments/generalist_vision_ppo_ft.yaml threads=1
 extends: generalist_vision_ppo.yaml
 run: generalist_vision_ppo_ft
-init_from: models/generalist_vision/model.pt
+init_from: models/generalist_vision_body_broad/model.pt
 init_from_std: 0.05
 critic_warmup: 10
 total_env_steps: 5120000   # 400 iterations of 128 slots x 100 steps

@@ -1,4 +1,4 @@
-run: generalist_vision
+run: generalist_vision_broad_plus
 teacher: models/generalist_vision/teacher.pt
 seed: 0
 device: cpu
@@ -7,7 +7,7 @@ num_envs: 128
 rollout_steps: 100
 total_env_steps: 4608000
 checkpoint_every: 5
-keep_checkpoints: 3
+keep_checkpoints: 80
 log_every_s: 10.0
 env:
   sim:
@@ -27,6 +27,7 @@ env:
   reward:
     kind: vision
     progress: 0.8
+    progress_to: centre
     gate_pass: 4.0
     error: -1.0
     crash: -4.0
@@ -111,6 +112,7 @@ ppo:
     - 2
     - 1
     embedding: 128
+    cnn_keypoints: false
     cnn_previous_action: true
     bf16: false
 dagger:
@@ -123,6 +125,9 @@ dagger:
   lr: 0.0003
   lr_final: 3.0e-05
   max_grad_norm: 1.0
+  probe_weight: 0.0
+  pretrain_iterations: 0
+  pretrain_lr: 0.001
   bf16: false
 tasks:
   tracks: []

@@ -1,4 +1,4 @@
-run: teacher_in_view
+run: teacher_in_view_broad_plus
 seed: 0
 device: cpu
 threads: 1
@@ -8,7 +8,7 @@ total_env_steps: 20000000
 checkpoint_every: 25
 keep_checkpoints: 3
 snapshot_every: 0
-init_from: models/generalist_state_body_broad/model.pt
+init_from: models/generalist_state/model.pt
 log_every_s: 10.0
 tensorboard: true
 env:
@@ -24,7 +24,7 @@ env:
     gate:
       frame_width: 0.25
       frame_depth: 0.1
-      clearance: 0.0
+      clearance: 0.1
     compile: true
   reward:
     kind: state
@@ -55,7 +55,7 @@ env:
   max_gates: 12
   observation: state
   observation_frame: body
-  gate_distance_cap: 0.0
+  gate_distance_cap: 10.0
   gates_observed: 2
   image:
     camera:
@@ -113,6 +113,7 @@ ppo:
     - 2
     - 1
     embedding: 128
+    cnn_keypoints: false
     cnn_previous_action: false
     bf16: false
 tasks:
@@ -125,7 +126,19 @@ tasks:
     elements_wide: 0.1
     elements_loops: 0.25
   generator_config: ''
-  generator_overrides: {}
+  generator_overrides:
+    elements:
+      stack_top_drop:
+      - 0.0
+      - 2.0
+    elements_wide:
+      stack_top_drop:
+      - 0.0
+      - 2.0
+    elements_loops:
+      stack_top_drop:
+      - 0.0
+      - 2.0
   pool_size: 128
   seed: 0
   testset_seed: 0
