@@ -7,6 +7,8 @@
 # samples, which each rollout would move halfway). At 2e-4 the first actor update moved the
 # policy by a KL of 21 (the std is small): the rate starts at 1e-5 and the KL target sets it.
 # The student's camera, network and tracks (generalist_vision_distill.yaml); Kalman switching.
+# Result (docs/vision.md): the development set's success fell from the student's 50.5 % to 47.3 %
+# at iteration 20 and 36.6 % at 140; stopped at 145, not adopted.
 # Reproduce: agileflight train configs/experiments/generalist_vision_ppo_ft.yaml threads=1
 extends: generalist_vision_ppo.yaml
 run: generalist_vision_ppo_ft
