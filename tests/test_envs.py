@@ -166,9 +166,10 @@ def test_opening_distance_by_hand():
                         [0.0, 0.3, 3.2],      # inside the square, in its plane: 0
                         [3.0, -0.45, 2.0]])   # behind it, 0.55 m below its lower edge
     expected = [2.0, math.hypot(1.0, 0.55), 0.0, math.hypot(3.0, 0.55)]
-    assert opening_distance(pos, center, yaw, half).tolist() == pytest.approx(expected, abs=1e-6)
+    assert opening_distance(pos, center, yaw.cos(), yaw.sin(), half).tolist() == pytest.approx(expected, abs=1e-6)
     # the pass direction turns the square with it: the gate facing +y has its sides along x
-    d = opening_distance(torch.tensor([[1.0, -1.0, 3.0]]), center[:1], torch.tensor([math.pi / 2]), half[:1])
+    up = torch.tensor([math.pi / 2])
+    d = opening_distance(torch.tensor([[1.0, -1.0, 3.0]]), center[:1], up.cos(), up.sin(), half[:1])
     assert d.item() == pytest.approx(math.hypot(1.0, 0.55), abs=1e-6)
 
 

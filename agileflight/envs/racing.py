@@ -284,7 +284,8 @@ class RacingEnv:
         if self.cfg.reward.progress_to == "centre":
             return (center - pos).norm(dim=-1)
         half = self.gates.half_size[rows] - self.sim.params.radius - self.cfg.sim.gate.clearance
-        return opening_distance(pos, center, self.gates.yaws[rows, gate], half.clamp(min=0.0))
+        g = self.gates
+        return opening_distance(pos, center, g.cos[rows, gate], g.sin[rows, gate], half.clamp(min=0.0))
 
     # ---------------------------------------------------------------- step
     def action_to_command(self, action: torch.Tensor) -> torch.Tensor:

@@ -92,15 +92,15 @@ def frame_distance(u, a, b, half: torch.Tensor, geo: GateGeometry) -> torch.Tens
     return torch.where(m < h, d_inner, torch.where(m > outer, d_outer, du))
 
 
-def opening_distance(pos: torch.Tensor, center: torch.Tensor, yaw: torch.Tensor, half: torch.Tensor) -> torch.Tensor:
+def opening_distance(pos: torch.Tensor, center: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor,
+                     half: torch.Tensor) -> torch.Tensor:
     """Distance [N] from points pos [N, 3] to the square of half side `half` [N] centred at
-    `center` [N, 3] in the vertical plane across the pass direction `yaw` [N]: the set of
-    points through which a drone passes the gate cleanly when half is the opening less its
-    radius."""
+    `center` [N, 3] in the vertical plane across the pass direction (cos, sin, 0) [N] (a
+    gate's `Gates.cos`, `Gates.sin`): the set of points through which a drone passes the gate
+    cleanly when half is the opening less its radius. The local axes are to_local's."""
     rel = pos - center
-    c, s = torch.cos(yaw), torch.sin(yaw)
-    u = rel[:, 0] * c + rel[:, 1] * s
-    a = -rel[:, 0] * s + rel[:, 1] * c
+    u = rel[:, 0] * cos + rel[:, 1] * sin
+    a = -rel[:, 0] * sin + rel[:, 1] * cos
     ea = (a.abs() - half).clamp(min=0.0)
     eb = (rel[:, 2].abs() - half).clamp(min=0.0)
     return torch.sqrt(u * u + ea * ea + eb * eb)
