@@ -73,3 +73,37 @@ def test_critic_warmup_holds_the_actor_and_init_from_std_sets_its_std(tmp_path):
     assert not all(torch.equal(actor[k], src["actor"][k]) for k in actor if k != "log_std")
     with pytest.raises(ValueError, match="critic_warmup"):
         _cfg("bad", critic_warmup=-1)
+
+
+def test_init_from_widen_grows_hidden_layers_computing_the_same_function(tmp_path):
+    Trainer(_cfg("src"), runs_dir=tmp_path, quiet=True).train()
+    src_path = tmp_path / "src" / "checkpoints" / "latest.pt"
+    src = Trainer(_cfg("src"), runs_dir=tmp_path, quiet=True, resume=True).ppo
+    net = {"actor_hidden": [64, 48], "critic_hidden": [64, 32]}
+    ft = Trainer(_cfg("ft", init_from=str(src_path), init_from_widen=True,
+                      ppo={"minibatch": 80, "epochs": 1, "network": net}), runs_dir=tmp_path, quiet=True)
+    assert ft.ppo.actor.net[0].weight.shape == (64, 40) and ft.ppo.critic.net[2].weight.shape == (32, 64)
+    obs = torch.randn(256, 40) * 3
+    with torch.no_grad():
+        assert torch.allclose(ft.ppo.actor(obs)[0], src.actor(obs)[0], atol=1e-6)
+        assert torch.equal(ft.ppo.actor.log_std, src.actor.log_std)
+        assert torch.allclose(ft.ppo.critic(obs), src.critic(obs), atol=1e-5)
+        new_units = torch.tanh(ft.ppo.actor.net[0](obs))[:, 32:]
+    assert new_units.abs().mean() > 0.1  # the new units are live, only their fan-out is zero
+    ft.train()  # and training moves the new units' outgoing weights
+    assert ft.ppo.actor.net[2].weight[:32, 32:].abs().sum() > 0
+
+
+def test_init_from_widen_refuses_what_is_not_a_wider_hidden_layer(tmp_path):
+    Trainer(_cfg("src"), runs_dir=tmp_path, quiet=True).train()
+    src_path = tmp_path / "src" / "checkpoints" / "latest.pt"
+    narrow = _cfg("ft", init_from=str(src_path), init_from_widen=True,
+                  ppo={"minibatch": 80, "epochs": 1, "network": {"actor_hidden": [16, 32], "critic_hidden": [32, 32]}})
+    with pytest.raises(ValueError, match=r"actor layer net\.0\.weight has shape \(32, 40\).*only hidden layers can grow"):
+        Trainer(narrow, runs_dir=tmp_path, quiet=True)
+    deeper = _cfg("ft2", init_from=str(src_path), init_from_widen=True,
+                  ppo={"minibatch": 80, "epochs": 1, "network": {"actor_hidden": [32, 32, 32], "critic_hidden": [32, 32]}})
+    with pytest.raises(ValueError, match=r"actor layer net\.6\.weight is missing"):
+        Trainer(deeper, runs_dir=tmp_path, quiet=True)
+    with pytest.raises(ValueError, match="init_from_widen"):
+        _cfg("bad", init_from_widen=True)

@@ -24,7 +24,7 @@ import torch
 from torch import nn
 
 from agileflight.config import require
-from agileflight.rl.networks import Actor, Critic, NetworkConfig
+from agileflight.rl.networks import Actor, Critic, NetworkConfig, widen_mlp_state
 from agileflight.rl.normalizer import RunningNorm
 from agileflight.rl.recurrent import LSTMState, RecurrentActor, SequenceChunks, chunk_start_states
 from agileflight.rl.vision import VisionActor
@@ -419,13 +419,19 @@ class PPO:
         self.norm.load_state_dict(d["norm"])
         self.version = int(d["version"])
 
-    def init_from(self, d: dict, source: str = "checkpoint") -> None:
+    def init_from(self, d: dict, source: str = "checkpoint", widen: bool = False) -> None:
         """Start from another run's networks and normalizer: fresh optimizer, version 0.
 
-        A layer whose shape differs is an error naming it (a different network size)."""
+        A layer whose shape differs is an error naming it (a different network size), unless
+        `widen`: then an MLP's hidden layers may be wider here than in the source, and the
+        source's networks grow into them computing the same function (widen_mlp_state)."""
+        require(not widen or isinstance(self.actor, Actor), "init_from_widen",
+                "widens MLP actors only (not the LSTM or CNN actor)")
         for part, net in (("actor", self.actor), ("critic", self.critic)):
             mine = net.state_dict()
             theirs = d[part]
+            if widen:
+                theirs = widen_mlp_state(theirs, mine, f"{source}: {part}")
             for name, tensor in mine.items():
                 if name not in theirs:
                     raise ValueError(f"{source}: {part} layer {name} is missing")

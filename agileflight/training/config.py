@@ -106,6 +106,9 @@ class TrainConfig:
     # > 0: the action std the run starts with after init_from (a distilled student's std was
     # never trained: it is its network's init_std); 0: the source's
     init_from_std: float = 0.0
+    # true: this config's MLPs may have wider hidden layers than init_from's; the source grows
+    # into them computing the same function, and the new units learn from there
+    init_from_widen: bool = False
     # iterations at the start in which only the critic learns (the actor held): after init_from
     # from a distilled student, whose critic never learned, advantages from an untrained critic
     # would move a policy that flies
@@ -122,6 +125,7 @@ class TrainConfig:
         require(self.rollout_steps > 0, "rollout_steps", "must be positive")
         require(self.total_env_steps > 0, "total_env_steps", "must be positive")
         require(self.init_from_std >= 0, "init_from_std", f"must be >= 0 (0: the source's), got {self.init_from_std}")
+        require(not self.init_from_widen or bool(self.init_from), "init_from_widen", "needs init_from")
         require(self.critic_warmup >= 0, "critic_warmup", f"must be >= 0, got {self.critic_warmup}")
         check_observation(self.env, self.ppo)
 

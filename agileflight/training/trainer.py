@@ -51,7 +51,7 @@ class Trainer:
             self._restore(ckpt)
         elif cfg.init_from:
             source = load_checkpoint(cfg.init_from)
-            self.ppo.init_from(source["ppo"], source=f"init_from {cfg.init_from}")
+            self.ppo.init_from(source["ppo"], source=f"init_from {cfg.init_from}", widen=cfg.init_from_widen)
             if cfg.init_from_std > 0:
                 self.ppo.set_action_std(cfg.init_from_std)
             with open(self.dir / "metrics.jsonl", "a") as f:  # where this run's networks came from
