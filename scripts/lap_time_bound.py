@@ -36,7 +36,7 @@ NODES = 40  # per gate-to-gate segment
 
 
 def point_mass_lap(track: Track, mass: float, thrust: float, radius: float, drag: float,
-                   min_normal_speed: float = 1.0, through_centres: bool = False) -> dict:
+                   min_normal_speed: float = 1.0, through_centres: bool = False, tilt_rate: float = 0.0) -> dict:
     try:
         import casadi as ca
     except ImportError:
@@ -75,6 +75,15 @@ def point_mass_lap(track: Track, mass: float, thrust: float, radius: float, drag
         opti.subject_to(opti.bounded(-half, ca.dot(rel, lateral), half))
         opti.subject_to(opti.bounded(-half, rel[2], half))
         opti.subject_to(ca.dot(V[j][:, 0], normal) >= min_normal_speed)
+    if tilt_rate > 0:  # the thrust direction turns at most tilt_rate rad/s, node to node
+        def norm(f):
+            return ca.sqrt(ca.sumsqr(f) + 1e-6)
+        for i in range(G):
+            j = (i + 1) % G
+            cos_step = ca.cos(tilt_rate * T[i] / NODES)
+            forces = [F[i][:, k] for k in range(NODES)] + [F[j][:, 0]]
+            for a, b in zip(forces[:-1], forces[1:]):
+                opti.subject_to(ca.dot(a, b) >= norm(a) * norm(b) * cos_step)
     for i in range(G):  # initial guess: straight lines between gate centres at 10 m/s
         a, b = track.positions[i], track.positions[(i + 1) % G]
         t = max(np.linalg.norm(b - a) / 10.0, 0.1)
@@ -101,21 +110,27 @@ def main() -> None:
     ap.add_argument("--json", help="write the results here")
     ap.add_argument("--plot", help="PNG of the optimal lines on each track (top view)")
     ap.add_argument("--through-centres", action="store_true", help="pass every gate through its centre")
+    ap.add_argument("--tilt-rate", action="store_true",
+                    help="turn the thrust direction no faster than the drone's roll and pitch rate limits allow "
+                         "(the norm of max_rates' first two): a tighter bound, still below what the drone can fly")
     args = ap.parse_args()
     q = load_quad(args.quad)
     drag = 0.0 if args.no_drag else float(min(q.drag))
     thrust = 4.0 * q.thrust_max
-    print(f"{args.quad}: {q.mass} kg, thrust <= {thrust:.1f} N, drag {drag} N s/m, radius {q.radius} m")
+    tilt_rate = float(math.hypot(q.max_rates[0], q.max_rates[1])) if args.tilt_rate else 0.0
+    print(f"{args.quad}: {q.mass} kg, thrust <= {thrust:.1f} N, drag {drag} N s/m, radius {q.radius} m"
+          + (f", thrust direction turning <= {tilt_rate:.1f} rad/s" if tilt_rate else ""))
     results = []
     for track in resolve_tracks(args.tracks):
-        pm = point_mass_lap(track, q.mass, thrust, q.radius, drag, through_centres=args.through_centres)
+        pm = point_mass_lap(track, q.mass, thrust, q.radius, drag, through_centres=args.through_centres,
+                            tilt_rate=tilt_rate)
         results.append((track, pm))
         print(f"  {track.name:<16} lap >= {pm['lap_s']:.3f} s (top speed {pm['top_speed_m_s']:.1f} m/s, "
               f"mean {pm['mean_speed_m_s']:.1f} m/s)")
     if args.json:
         clean = lambda r: {k: v for k, v in r.items() if not k.startswith("_")}  # noqa: E731
         out = {"quad": args.quad, "mass": q.mass, "thrust_n": thrust, "drag": drag, "radius": q.radius,
-               "through_centres": args.through_centres,
+               "through_centres": args.through_centres, "tilt_rate": tilt_rate,
                "tracks": [clean(pm) for _, pm in results]}
         Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
     if args.plot:
