@@ -496,7 +496,7 @@ def plus_runs() -> list[str]:
     replay = stage_table(REPLAY_ROWS)
     if replay:
         lines += ["", "### Failed-track replay", "", REPLAY_INTRO, "", *replay, "", REPLAY_TEXT]
-    return lines + domain_randomization()
+    return lines + domain_randomization() + wider_networks()
 
 
 DR_INTRO = ("`generalist_state_dr.yaml` continues the 7·10^7 snapshot (`models/generalist_state/step_0070M.pt`) for 5·10^7 "
@@ -536,6 +536,29 @@ def domain_randomization() -> list[str]:
         *[(f"randomized, {steps_label(m)} env-steps after it", path, dr / f"eval_step_{m:04d}M_dev8.json")
           for m, path in snapshots(dr, "dev7")]])
     return ["", "### Randomized dynamics", "", DR_INTRO, "", *table, "", DR_TEXT] if table else []
+
+
+WIDE_INTRO = ("`generalist_state_wide_ft.yaml` grows the committed 5·10^8 generalist (`models/generalist_state/`) to "
+              "256 × 256 hidden units, actor and critic (`init_from_widen`: the new units start with zero fan-out, so "
+              "it flies exactly as before), and trains on on its own mix with a fresh optimizer at 10^-4: the broad-mix "
+              "policies fail whole tracks of the element kinds they train on, and one 128 × 128 network for every "
+              "layout may be what limits them. Both development sets, 25 runs per track, seed 0 (`docs/ablation_wide_ft/`):")
+
+WIDE_TEXT = ("After 10^7 env-steps the wider policy flies both development sets as the one it grew from (76.3 % and "
+             "57.9 % against 76.0 % and 57.6 %): at the source's action std of 0.014 and a learning rate the adaptive "
+             "schedule held at 1-8·10^-5 after the first update (at 10^-4, a KL of 0.63), the new units had not changed "
+             "what it flies. It ran at a median of 9,300 env-steps/s on one thread beside a second run (the 5·10^8 run "
+             "at 128 × 128: 28,000 at its end), and was stopped there; a 128 × 128 "
+             "control of the same continuation was not run. Not adopted; no test-set evaluation.")
+
+
+def wider_networks() -> list[str]:
+    plus, wide = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_wide_ft"
+    table = two_dev_table([
+        ("`models/generalist_state/` (5·10^8, the start)", plus / "eval_step_0500M_dev7.json", plus / "eval_step_0500M_dev8.json"),
+        *[(f"256 × 256, {steps_label(m)} env-steps after it", path, wide / f"eval_step_{m:04d}M_dev8.json")
+          for m, path in snapshots(wide, "dev7")]])
+    return ["", "### Wider networks", "", WIDE_INTRO, "", *table, "", WIDE_TEXT] if table else []
 
 
 def one_change(folder: str, label: str, config: str, title: str, intro: str, text: str) -> list[str]:
