@@ -1,0 +1,26 @@
+"""scripts/segment_times.py: the segment times of the flying laps, read from the gate passes."""
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "scripts"))
+import segment_times as st  # noqa: E402
+
+
+def test_flying_laps_skip_the_first_lap_and_time_each_segment():
+    passed = np.full(40, -1)
+    # lap 1 (from the start): gates 0, 1, 2 at steps 2, 5, 9; lap 2: 0 at 12, 1 at 14, 2 at 20; 0 at 23
+    for step, gate in ((2, 0), (5, 1), (9, 2), (12, 0), (14, 1), (20, 2), (23, 0), (30, 1)):
+        passed[step] = gate
+    laps = st.flying_laps(passed, 3, 0.5)
+    assert len(laps) == 1  # the lap from step 2 is the first; the one from 23 is not complete
+    np.testing.assert_allclose(laps[0], [1.0, 3.0, 1.5])
+
+
+def test_a_lap_with_a_gate_missing_is_not_a_lap():
+    passed = np.full(30, -1)
+    for step, gate in ((1, 0), (3, 1), (5, 2), (7, 0), (9, 2), (11, 0), (13, 1)):
+        passed[step] = gate
+    assert st.flying_laps(passed, 3, 0.1) == []
