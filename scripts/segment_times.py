@@ -7,7 +7,8 @@ Flies the track from its start with the deterministic policy (as `agileflight re
 `laps` laps, and times each segment (gate i to gate i+1, by the control steps in which the
 gates were passed) of its fastest flying lap (the first lap, which starts from a hover, is
 left out). `--bound` is the JSON of `scripts/lap_time_bound.py` for the same track and drone;
-its segments are the point mass's. Per segment: both times and the time lost.
+its segments are the point mass's. Per segment: both times, the time lost, and where the
+policy passed the segment's first gate (metres from its centre, across and up).
 """
 from __future__ import annotations
 
@@ -26,16 +27,26 @@ from agileflight.tracks.library import resolve_tracks  # noqa: E402
 from agileflight.viz.flight import fly  # noqa: E402
 
 
-def flying_laps(passed: np.ndarray, num_gates: int, dt: float) -> list[np.ndarray]:
-    """Segment times [s] of each complete lap after the first, from the per-step passed gates."""
+def flying_laps(passed: np.ndarray, num_gates: int, dt: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each complete lap after the first, from the per-step passed gates: its segment times [s]
+    and the steps at which its gates 0 .. num_gates-1 were passed."""
     steps = np.where(passed >= 0)[0]
     gates = passed[steps]
     starts = [k for k in np.where(gates == 0)[0] if k + num_gates < len(gates)]
     laps = []
     for k in starts[1:]:
         if list(gates[k:k + num_gates + 1]) == list(range(num_gates)) + [0]:
-            laps.append(np.diff(steps[k:k + num_gates + 1]) * dt)
+            laps.append((np.diff(steps[k:k + num_gates + 1]) * dt, steps[k:k + num_gates]))
     return laps
+
+
+def pass_offsets(track, pos: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """[G, 2]: where each gate was passed, metres from its centre across (left of the pass
+    direction positive) and up."""
+    yaw = np.asarray(track.yaws, dtype=float)  # radians
+    rel = pos[steps] - np.asarray(track.positions, dtype=float)
+    across = -np.sin(yaw) * rel[:, 0] + np.cos(yaw) * rel[:, 1]
+    return np.stack([across, rel[:, 2]], axis=1)
 
 
 def main() -> None:
@@ -56,20 +67,24 @@ def main() -> None:
     if bound["quad"] != policy.env_cfg.sim.quad:
         raise SystemExit(f"{args.bound} is for the {bound['quad']}, the policy flies the {policy.env_cfg.sim.quad}")
     ref = np.array(rows[0]["segments_s"])
+    ref_offsets = np.array(rows[0].get("pass_offsets_m", [[np.nan, np.nan]] * len(ref)))
     flight = fly(policy, track, max_steps=int(args.laps * 20 / policy.env_cfg.sim.control_dt), laps=args.laps)
     laps = flying_laps(flight.passed, track.num_gates, flight.dt)
     if not laps:
         raise SystemExit(f"{track.name}: no complete flying lap ({flight.crash or 'too few laps'})")
-    best = min(laps, key=lambda s: s.sum())
+    best, steps = min(laps, key=lambda lap: lap[0].sum())
+    offsets = pass_offsets(track, flight.pos, steps)
     print(f"{track.name}: fastest flying lap {best.sum():.2f} s of {len(laps)} (by gate-pass steps), "
           f"bound {ref.sum():.3f} s")
-    print("  segment   policy [s]   bound [s]   lost [s]")
+    print("  segment   policy [s]   bound [s]   lost [s]   first gate passed across, up [m]: policy | bound")
     for i, (t, b) in enumerate(zip(best, ref)):
-        print(f"  {i} -> {(i + 1) % track.num_gates}     {t:7.2f}     {b:8.3f}    {t - b:+7.3f}")
+        print(f"  {i} -> {(i + 1) % track.num_gates}     {t:7.2f}     {b:8.3f}    {t - b:+7.3f}"
+              f"     {offsets[i, 0]:+.2f}, {offsets[i, 1]:+.2f} | {ref_offsets[i, 0]:+.2f}, {ref_offsets[i, 1]:+.2f}")
     if args.json:
         out = {"checkpoint": args.checkpoint, "track": track.name, "bound": args.bound,
                "lap_s": float(best.sum()), "bound_lap_s": float(ref.sum()), "segments_s": best.round(3).tolist(),
-               "bound_segments_s": ref.tolist(), "flying_laps_s": [round(float(s.sum()), 3) for s in laps]}
+               "bound_segments_s": ref.tolist(), "pass_offsets_m": offsets.round(3).tolist(),
+               "flying_laps_s": [round(float(lap[0].sum()), 3) for lap in laps]}
         Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
 
 

@@ -16,7 +16,8 @@ def test_flying_laps_skip_the_first_lap_and_time_each_segment():
         passed[step] = gate
     laps = st.flying_laps(passed, 3, 0.5)
     assert len(laps) == 1  # the lap from step 2 is the first; the one from 23 is not complete
-    np.testing.assert_allclose(laps[0], [1.0, 3.0, 1.5])
+    np.testing.assert_allclose(laps[0][0], [1.0, 3.0, 1.5])
+    assert list(laps[0][1]) == [12, 14, 20]
 
 
 def test_a_lap_with_a_gate_missing_is_not_a_lap():
@@ -24,3 +25,11 @@ def test_a_lap_with_a_gate_missing_is_not_a_lap():
     for step, gate in ((1, 0), (3, 1), (5, 2), (7, 0), (9, 2), (11, 0), (13, 1)):
         passed[step] = gate
     assert st.flying_laps(passed, 3, 0.1) == []
+
+
+def test_pass_offsets_are_across_the_pass_direction_and_up():
+    class Track:
+        positions = [[0.0, 0.0, 2.0], [5.0, 0.0, 2.0]]
+        yaws = [0.0, np.pi / 2]  # through gate 0 along +x, through gate 1 along +y
+    pos = np.array([[0.0, 0.3, 2.5], [5.2, 0.0, 1.9]])
+    np.testing.assert_allclose(st.pass_offsets(Track, pos, np.array([0, 1])), [[0.3, 0.5], [-0.2, -0.1]], atol=1e-9)
