@@ -496,7 +496,7 @@ def plus_runs() -> list[str]:
     replay = stage_table(REPLAY_ROWS)
     if replay:
         lines += ["", "### Failed-track replay", "", REPLAY_INTRO, "", *replay, "", REPLAY_TEXT]
-    return lines + domain_randomization() + wider_networks()
+    return lines + domain_randomization() + wider_networks() + opening_reward()
 
 
 DR_INTRO = ("`generalist_state_dr.yaml` continues the 7·10^7 snapshot (`models/generalist_state/step_0070M.pt`) for 5·10^7 "
@@ -559,6 +559,40 @@ def wider_networks() -> list[str]:
         *[(f"256 × 256, {steps_label(m)} env-steps after it", path, wide / f"eval_step_{m:04d}M_dev8.json")
           for m, path in snapshots(wide, "dev7")]])
     return ["", "### Wider networks", "", WIDE_INTRO, "", *table, "", WIDE_TEXT] if table else []
+
+
+OPENING_INTRO = ("`generalist_state_opening_ft.yaml` trains the committed 5·10^8 generalist on for 2·10^7 env-steps on "
+                 "its own mix with the reward that made the SplitS specialists faster "
+                 "(`env.reward.progress_to: opening`, `gate_pass: 0`; `models/st_splits_opening/`), its action std set "
+                 "to 0.05 (from 0.014), learning rate 10^-4: whether its core-track laps come nearer the specialists'. "
+                 "Both development sets and the four core tracks (`agileflight eval --tracks configs/testset/{splits,"
+                 "figure8,bigs,kidney}.yaml`, the source flown the same way), 25 runs per track, seed 0 "
+                 "(`docs/ablation_opening_ft/`); fastest laps [s]:")
+
+OPENING_TEXT = ("Toward the openings the generalist gains little: after 2·10^7 env-steps Figure8 and Kidney are 0.02 s "
+                "and 0.06 s faster, SplitS and BigS 0.04 s and 0.02 s slower, and it flies fewer development-set runs "
+                "(a mean of 64.4 % against 66.8 %). Not adopted; no test-set evaluation.")
+
+
+def opening_reward() -> list[str]:
+    plus, ft = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_opening_ft"
+    rows = [("`models/generalist_state/` (5·10^8, the start)", plus / "eval_step_0500M_dev7.json",
+             plus / "eval_step_0500M_dev8.json", ft / "eval_source_core.json"),
+            *[(f"toward the openings, {steps_label(m)} env-steps after it", path, ft / f"eval_step_{m:04d}M_dev8.json",
+               ft / f"eval_step_{m:04d}M_core.json") for m, path in snapshots(ft, "dev7")]]
+    lines = ["| checkpoint | seed 7 success | seed 8 success | mean success | " + " | ".join(CORE) + " |",
+             "|---" * (4 + len(CORE)) + "|"]
+    for label, a, b, core in rows:
+        if not (a.is_file() and b.is_file() and core.is_file()):
+            continue
+        ra, rb = json.loads(a.read_text()), json.loads(b.read_text())
+        laps = {t["name"]: t for t in json.loads(core.read_text())["tracks"]}
+        cells = [f"{laps[c]['fastest_lap_s']:.3f}" if laps.get(c, {}).get("success_rate") else "crashes" for c in CORE]
+        lines.append(f"| {label} | {ra['success_rate']:.1%} | {rb['success_rate']:.1%} | "
+                     f"{(ra['success_rate'] + rb['success_rate']) / 2:.1%} | " + " | ".join(cells) + " |")
+    if len(lines) < 4:
+        return []
+    return ["", "### The reward toward the openings", "", OPENING_INTRO, "", *lines, "", OPENING_TEXT]
 
 
 def one_change(folder: str, label: str, config: str, title: str, intro: str, text: str) -> list[str]:
