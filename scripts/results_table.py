@@ -528,14 +528,24 @@ def two_dev_table(rows) -> list[str]:
     return lines if len(lines) > 2 else []
 
 
+def continuation(title: str, intro: str, text: str, start: tuple, folder: str, label: str) -> list[str]:
+    """A run that continues a committed checkpoint, its snapshots on both development sets
+    (docs/<folder>/eval_step_<N>M_dev{7,8}.json) below the start's row: (label, dev7 JSON, dev8 JSON)."""
+    docs = ROOT / "docs" / folder
+    table = two_dev_table([start, *[(f"{label}, {steps_label(m)} env-steps after it", path,
+                                     docs / f"eval_step_{m:04d}M_dev8.json") for m, path in snapshots(docs, "dev7")]])
+    return ["", f"### {title}", "", intro, "", *table, "", text] if table else []
+
+
+PLUS = ROOT / "docs" / "ablation_body_broad_plus"
+START_5E8 = ("`models/generalist_state/` (5·10^8, the start)", PLUS / "eval_step_0500M_dev7.json",
+             PLUS / "eval_step_0500M_dev8.json")
+
+
 def domain_randomization() -> list[str]:
-    plus, dr = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_dr"
-    table = two_dev_table([
-        ("`models/generalist_state/step_0070M.pt` (7·10^7, the start)", plus / "eval_step_0070M_dev7.json",
-         plus / "eval_step_0070M_dev8.json"),
-        *[(f"randomized, {steps_label(m)} env-steps after it", path, dr / f"eval_step_{m:04d}M_dev8.json")
-          for m, path in snapshots(dr, "dev7")]])
-    return ["", "### Randomized dynamics", "", DR_INTRO, "", *table, "", DR_TEXT] if table else []
+    start = ("`models/generalist_state/step_0070M.pt` (7·10^7, the start)", PLUS / "eval_step_0070M_dev7.json",
+             PLUS / "eval_step_0070M_dev8.json")
+    return continuation("Randomized dynamics", DR_INTRO, DR_TEXT, start, "ablation_dr", "randomized")
 
 
 WIDE_INTRO = ("`generalist_state_wide_ft.yaml` grows the committed 5·10^8 generalist (`models/generalist_state/`) to "
@@ -553,12 +563,7 @@ WIDE_TEXT = ("After 10^7 env-steps the wider policy flies both development sets 
 
 
 def wider_networks() -> list[str]:
-    plus, wide = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_wide_ft"
-    table = two_dev_table([
-        ("`models/generalist_state/` (5·10^8, the start)", plus / "eval_step_0500M_dev7.json", plus / "eval_step_0500M_dev8.json"),
-        *[(f"256 × 256, {steps_label(m)} env-steps after it", path, wide / f"eval_step_{m:04d}M_dev8.json")
-          for m, path in snapshots(wide, "dev7")]])
-    return ["", "### Wider networks", "", WIDE_INTRO, "", *table, "", WIDE_TEXT] if table else []
+    return continuation("Wider networks", WIDE_INTRO, WIDE_TEXT, START_5E8, "ablation_wide_ft", "256 × 256")
 
 
 OPENING_INTRO = ("`generalist_state_opening_ft.yaml` trains the committed 5·10^8 generalist on for 2·10^7 env-steps on "
@@ -575,9 +580,8 @@ OPENING_TEXT = ("Toward the openings the generalist gains little: after 2·10^7 
 
 
 def opening_reward() -> list[str]:
-    plus, ft = ROOT / "docs" / "ablation_body_broad_plus", ROOT / "docs" / "ablation_opening_ft"
-    rows = [("`models/generalist_state/` (5·10^8, the start)", plus / "eval_step_0500M_dev7.json",
-             plus / "eval_step_0500M_dev8.json", ft / "eval_source_core.json"),
+    ft = ROOT / "docs" / "ablation_opening_ft"
+    rows = [(*START_5E8, ft / "eval_source_core.json"),
             *[(f"toward the openings, {steps_label(m)} env-steps after it", path, ft / f"eval_step_{m:04d}M_dev8.json",
                ft / f"eval_step_{m:04d}M_core.json") for m, path in snapshots(ft, "dev7")]]
     lines = ["| checkpoint | seed 7 success | seed 8 success | mean success | " + " | ".join(CORE) + " |",
