@@ -8,7 +8,7 @@ total_env_steps: 40000000
 checkpoint_every: 25
 keep_checkpoints: 3
 snapshot_every: 10000000
-init_from: models/st_splits_opening/model.pt
+init_from: runs/st_splits_opening_ft_std02/checkpoints/latest.pt
 init_from_std: 0.2
 critic_warmup: 0
 log_every_s: 10.0
