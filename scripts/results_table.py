@@ -496,7 +496,7 @@ def plus_runs() -> list[str]:
     replay = stage_table(REPLAY_ROWS)
     if replay:
         lines += ["", "### Failed-track replay", "", REPLAY_INTRO, "", *replay, "", REPLAY_TEXT]
-    return lines + domain_randomization() + wider_networks() + opening_reward()
+    return lines + domain_randomization() + wider_networks() + opening_reward() + replay_from_the_end()
 
 
 DR_INTRO = ("`generalist_state_dr.yaml` continues the 7·10^7 snapshot (`models/generalist_state/step_0070M.pt`) for 5·10^7 "
@@ -597,6 +597,19 @@ def opening_reward() -> list[str]:
     if len(lines) < 4:
         return []
     return ["", "### The reward toward the openings", "", OPENING_INTRO, "", *lines, "", OPENING_TEXT]
+
+
+REPLAY_FT_INTRO = ("`generalist_state_replay_ft.yaml` continues the committed 5·10^8 generalist for 2·10^7 env-steps "
+                   "with failed-track replay as above (probability 0.3, at most 3 times), a fresh optimizer at 10^-4 and a "
+                   "fresh task set; both development sets decide. 25 runs per track, seed 0 (`docs/ablation_replay_ft/`):")
+
+REPLAY_FT_TEXT = ("From the end of the run replay does not lift the development sets: a mean of 64.5 % and 64.7 % after "
+                  "10^7 and 2·10^7 env-steps against the start's 66.8 %. Not adopted; no test-set evaluation.")
+
+
+def replay_from_the_end() -> list[str]:
+    return continuation("Failed-track replay from 5·10^8", REPLAY_FT_INTRO, REPLAY_FT_TEXT, START_5E8,
+                        "ablation_replay_ft", "with replay")
 
 
 def one_change(folder: str, label: str, config: str, title: str, intro: str, text: str) -> list[str]:
