@@ -1091,6 +1091,22 @@ def _curves_module():
     return mod
 
 
+def opening_gap(results: dict) -> list[str]:
+    """The SplitS gap against the specialist rewarded toward the openings, beside Table 1's."""
+    try:
+        (g,) = [t for t in results["generalist_state"]["testset"]["tracks"] if t["name"] == "splits"]
+        (o,) = results["st_splits_opening"]["splits"]["tracks"]
+        (c,) = results["st_splits"]["splits"]["tracks"]
+    except KeyError:
+        return []
+    if not (g["success_rate"] and o["success_rate"] and c["success_rate"]):
+        return []
+    gap = lambda spec: 1 - spec / g["fastest_lap_s"]  # noqa: E731
+    return ["", f"Table 1's specialists are trained with the paper's reward. Against the SplitS specialist rewarded "
+                f"toward the gate openings (`models/st_splits_opening/`, {o['fastest_lap_s']:.3f} s, not the paper's "
+                f"reward) the SplitS gap is {100 * gap(o['fastest_lap_s']):.1f} % instead of {100 * gap(c['fastest_lap_s']):.1f} %."]
+
+
 def main() -> int:
     evals = sorted(ROOT.glob("models/*/eval_*.json"))
     if not evals:
@@ -1128,7 +1144,7 @@ def main() -> int:
               "the core tracks of the in-family test set against a single-track policy trained on each "
               "(`models/st_<track>/`, evaluated on its own track); both 25 runs, seed 0. The paper's figures come from "
               "its own simulator, drone and layouts: only the gap compares.",
-              "", *lap_gap(results)]
+              "", *lap_gap(results), *opening_gap(results)]
     if "generalist_state_spline" in results:
         lines += ["", "The generalist of the paper's configuration (`models/generalist_state_spline/`: the paper's "
                   "spline tracks, 10^8 env-steps) against the same specialists.", "",
