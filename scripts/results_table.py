@@ -97,6 +97,12 @@ def lap(x):
     return "-" if x is None else f"{x:.3f}"
 
 
+def core_laps(tracks: list[dict]) -> list[str]:
+    """The fastest lap on each core track of an evaluation's `tracks`, 'crashes' where none was flown."""
+    core = {t["name"]: t for t in tracks if t["name"] in CORE}
+    return [lap(core[c]["fastest_lap_s"]) if c in core and core[c]["success_rate"] > 0 else "crashes" for c in CORE]
+
+
 def flight_stats() -> list[str]:
     """How each policy flies SplitS (docs/flight_stats/splits_<model>.json, scripts/flight_stats.py)."""
     lines = ["| policy | mean speed [m/s] | top speed [m/s] | mean thrust command (share of full) | "
@@ -163,9 +169,7 @@ def stage_table(rows) -> list[str]:
         a, b = pair
         by_kind = kind_success(b["tracks"])
         cells = [f"{by_kind[k]:.0%}" if k in by_kind else "-" for k in KINDS]
-        core = {t["name"]: t for t in a["tracks"] if t["name"] in CORE}
-        laps = [lap(core[c]["fastest_lap_s"]) if c in core and core[c]["success_rate"] > 0 else "crashes"
-                for c in CORE]
+        laps = core_laps(a["tracks"])
         lines.append(f"| {label} | {a['env_steps']:.3g} | {a['s_pw']:.4f} | {a['success_rate']:.1%} | {b['s_pw']:.4f} | "
                      f"{b['success_rate']:.1%} | " + " | ".join(cells) + " | " + " | ".join(laps) + " |")
     return lines if len(lines) > 3 else []
@@ -590,10 +594,9 @@ def opening_reward() -> list[str]:
         if not (a.is_file() and b.is_file() and core.is_file()):
             continue
         ra, rb = json.loads(a.read_text()), json.loads(b.read_text())
-        laps = {t["name"]: t for t in json.loads(core.read_text())["tracks"]}
-        cells = [f"{laps[c]['fastest_lap_s']:.3f}" if laps.get(c, {}).get("success_rate") else "crashes" for c in CORE]
+        laps = core_laps(json.loads(core.read_text())["tracks"])
         lines.append(f"| {label} | {ra['success_rate']:.1%} | {rb['success_rate']:.1%} | "
-                     f"{(ra['success_rate'] + rb['success_rate']) / 2:.1%} | " + " | ".join(cells) + " |")
+                     f"{(ra['success_rate'] + rb['success_rate']) / 2:.1%} | " + " | ".join(laps) + " |")
     if len(lines) < 4:
         return []
     return ["", "### The reward toward the openings", "", OPENING_INTRO, "", *lines, "", OPENING_TEXT]
