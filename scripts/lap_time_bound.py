@@ -29,6 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from agileflight.sim.model import load_quad  # noqa: E402
+from agileflight.tracks.geometry import gate_offsets  # noqa: E402
 from agileflight.tracks.library import resolve_tracks  # noqa: E402
 from agileflight.tracks.track import Track  # noqa: E402
 
@@ -98,9 +99,8 @@ def point_mass_lap(track: Track, mass: float, thrust: float, radius: float, drag
     path = np.concatenate([sol.value(P[i])[:, :-1].T for i in range(G)] + [sol.value(P[0])[:, :1].T])
     speed = [np.linalg.norm(sol.value(V[i])[:, :-1], axis=0) for i in range(G)]  # per interval start
     mean_speed = sum(float(s.sum()) * t / NODES for s, t in zip(speed, seg)) / float(seg.sum())  # over time
-    entry = np.stack([sol.value(P[i])[:, 0] for i in range(G)]) - track.positions  # where gate i is passed
-    yaws = np.asarray(track.yaws, dtype=float)
-    offsets = np.stack([-np.sin(yaws) * entry[:, 0] + np.cos(yaws) * entry[:, 1], entry[:, 2]], axis=1)
+    entry = np.stack([sol.value(P[i])[:, 0] for i in range(G)])  # where gate i is passed
+    offsets = gate_offsets(entry, track.positions, track.yaws)
     return {"track": track.name, "lap_s": float(seg.sum()), "segments_s": seg.round(4).tolist(),
             "pass_offsets_m": offsets.round(3).tolist(),  # per gate: metres from its centre, across and up
             "top_speed_m_s": float(max(s.max() for s in speed)), "mean_speed_m_s": mean_speed, "_path": path}

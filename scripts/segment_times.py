@@ -23,6 +23,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from agileflight.eval.evaluate import load_policy  # noqa: E402
+from agileflight.tracks.geometry import gate_offsets  # noqa: E402
 from agileflight.tracks.library import resolve_tracks  # noqa: E402
 from agileflight.viz.flight import fly  # noqa: E402
 
@@ -38,15 +39,6 @@ def flying_laps(passed: np.ndarray, num_gates: int, dt: float) -> list[tuple[np.
         if list(gates[k:k + num_gates + 1]) == list(range(num_gates)) + [0]:
             laps.append((np.diff(steps[k:k + num_gates + 1]) * dt, steps[k:k + num_gates]))
     return laps
-
-
-def pass_offsets(track, pos: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    """[G, 2]: where each gate was passed, metres from its centre across (left of the pass
-    direction positive) and up."""
-    yaw = np.asarray(track.yaws, dtype=float)  # radians
-    rel = pos[steps] - np.asarray(track.positions, dtype=float)
-    across = -np.sin(yaw) * rel[:, 0] + np.cos(yaw) * rel[:, 1]
-    return np.stack([across, rel[:, 2]], axis=1)
 
 
 def main() -> None:
@@ -73,7 +65,7 @@ def main() -> None:
     if not laps:
         raise SystemExit(f"{track.name}: no complete flying lap ({flight.crash or 'too few laps'})")
     best, steps = min(laps, key=lambda lap: lap[0].sum())
-    offsets = pass_offsets(track, flight.pos, steps)
+    offsets = gate_offsets(flight.pos[steps], track.positions, track.yaws)
     print(f"{track.name}: fastest flying lap {best.sum():.2f} s of {len(laps)} (by gate-pass steps), "
           f"bound {ref.sum():.3f} s")
     print("  segment   policy [s]   bound [s]   lost [s]   first gate passed across, up [m]: policy | bound")

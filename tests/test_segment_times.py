@@ -1,8 +1,11 @@
-"""scripts/segment_times.py: the segment times of the flying laps, read from the gate passes."""
+"""scripts/segment_times.py: the segment times of the flying laps, read from the gate passes, and
+where each gate was passed (agileflight.tracks.geometry.gate_offsets)."""
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from agileflight.tracks.geometry import gate_offsets
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
@@ -27,9 +30,8 @@ def test_a_lap_with_a_gate_missing_is_not_a_lap():
     assert st.flying_laps(passed, 3, 0.1) == []
 
 
-def test_pass_offsets_are_across_the_pass_direction_and_up():
-    class Track:
-        positions = [[0.0, 0.0, 2.0], [5.0, 0.0, 2.0]]
-        yaws = [0.0, np.pi / 2]  # through gate 0 along +x, through gate 1 along +y
+def test_gate_offsets_are_across_the_pass_direction_and_up():
+    positions = [[0.0, 0.0, 2.0], [5.0, 0.0, 2.0]]
+    yaws = [0.0, np.pi / 2]  # through gate 0 along +x, through gate 1 along +y
     pos = np.array([[0.0, 0.3, 2.5], [5.2, 0.0, 1.9]])
-    np.testing.assert_allclose(st.pass_offsets(Track, pos, np.array([0, 1])), [[0.3, 0.5], [-0.2, -0.1]], atol=1e-9)
+    np.testing.assert_allclose(gate_offsets(pos, positions, yaws), [[0.3, 0.5], [-0.2, -0.1]], atol=1e-9)

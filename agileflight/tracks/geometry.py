@@ -53,6 +53,15 @@ def yaw_direction(yaw: np.ndarray | float) -> np.ndarray:
     return np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=-1)
 
 
+def gate_offsets(points: np.ndarray, centers: np.ndarray, yaws: np.ndarray) -> np.ndarray:
+    """[G, 2]: where point g passes gate g, metres from its centre across (left of the pass
+    direction positive) and up."""
+    rel = np.asarray(points, dtype=np.float64) - np.asarray(centers, dtype=np.float64)
+    yaws = np.asarray(yaws, dtype=np.float64)
+    across = -np.sin(yaws) * rel[:, 0] + np.cos(yaws) * rel[:, 1]
+    return np.stack([across, rel[:, 2]], axis=1)
+
+
 def hermite_segments(p0: np.ndarray, d0: np.ndarray, p1: np.ndarray, d1: np.ndarray,
                      samples: int = 32, scales: tuple[float, ...] = (0.75, 1.0, 1.5, 2.0, 3.0)
                      ) -> tuple[np.ndarray, np.ndarray]:
