@@ -105,33 +105,21 @@ def run_net(net: nn.Module, x: torch.Tensor, bf16: bool) -> torch.Tensor:
 
 
 def widen_mlp_state(theirs: dict, mine: dict, what: str) -> dict:
-    """`theirs`, an MLP's state dict, grown to the hidden sizes of `mine` (a fresh network of
-    the same depth) so that it computes exactly the same function (Net2WiderNet with zero
-    fan-out): an old unit keeps its weights and takes nothing from a new unit; a new unit keeps
-    its fresh weights in and sends nothing on, until training moves its outgoing weights.
-    Only hidden sizes may grow: the input and output sizes and every other tensor must match."""
-    missing = [k for k in mine if k not in theirs]
-    if missing:  # a deeper network: nothing to grow into it
-        raise ValueError(f"{what} layer {missing[0]} is missing")
-    extra = sorted(set(theirs) - set(mine))
-    if extra:
-        raise ValueError(f"{what} layer {extra[0]} is not in this config's network")
+    """`theirs`, an MLP's state dict, with each linear layer grown to the shape it has in `mine`
+    (a fresh network of the same depth) so that it computes exactly the same function
+    (Net2WiderNet with zero fan-out): an old unit keeps its weights and takes nothing from a
+    new unit; a new unit keeps its fresh weights in and sends nothing on, until training moves
+    its outgoing weights. Only hidden sizes may grow; every other tensor passes as it is, for
+    PPO.init_from to check names and shapes."""
     layers = [k[: -len(".weight")] for k, v in mine.items() if k.endswith(".weight") and v.dim() == 2]
-    out = {}
+    out = dict(theirs)
     for k, fresh in mine.items():
-        old = theirs[k]
-        layer = k.rsplit(".", 1)[0]
-        if layer not in layers or old.shape == fresh.shape:
-            if old.shape != fresh.shape:
-                raise ValueError(f"{what} layer {k} has shape {tuple(old.shape)}, this config's network has {tuple(fresh.shape)}")
-            out[k] = old.clone()
+        old, layer = theirs.get(k), k.rsplit(".", 1)[0]
+        if old is None or old.shape == fresh.shape or layer not in layers or old.dim() != fresh.dim():
             continue
         i = layers.index(layer)
-        fixed_in, fixed_out = i == 0, i == len(layers) - 1  # the observation and the action/value
-        grown = [n >= o for n, o in zip(fresh.shape, old.shape)]
-        same = [n == o for n, o in zip(fresh.shape, old.shape)]
-        if (old.dim() != fresh.dim() or not all(grown) or (fixed_out and not same[0])
-                or (fixed_in and old.dim() == 2 and not same[1])):
+        fixed = [i == len(layers) - 1, i == 0]  # rows: the action/value; columns: the observation
+        if any(n < o or (f and n != o) for n, o, f in zip(fresh.shape, old.shape, fixed)):
             raise ValueError(f"{what} layer {k} has shape {tuple(old.shape)}, this config's network has "
                              f"{tuple(fresh.shape)}: only hidden layers can grow, none can shrink")
         w = fresh.clone()
