@@ -500,7 +500,8 @@ def plus_runs() -> list[str]:
     replay = stage_table(REPLAY_ROWS)
     if replay:
         lines += ["", "### Failed-track replay", "", REPLAY_INTRO, "", *replay, "", REPLAY_TEXT]
-    return lines + domain_randomization() + wider_networks() + opening_reward() + replay_from_the_end()
+    return (lines + domain_randomization() + wider_networks() + opening_reward() + replay_from_the_end()
+            + crash_penalty() + far_side())
 
 
 DR_INTRO = ("`generalist_state_dr.yaml` continues the 7·10^7 snapshot (`models/generalist_state/step_0070M.pt`) for 5·10^7 "
@@ -613,6 +614,68 @@ REPLAY_FT_TEXT = ("From the end of the run replay does not lift the development 
 def replay_from_the_end() -> list[str]:
     return continuation("Failed-track replay from 5·10^8", REPLAY_FT_INTRO, REPLAY_FT_TEXT, START_5E8,
                         "ablation_replay_ft", "with replay")
+
+
+CRASH_FT_INTRO = ("`generalist_state_crash_ft.yaml` trains the committed 5·10^8 generalist on with three times the crash "
+                  "penalty (-12 instead of the paper's -4), nothing else changed, continuing the run's full state "
+                  "(optimizer, learning rate, task set and slots: `checkpoints/latest.pt` is `models/generalist_state/"
+                  "model.pt`, then `--resume`): a policy that pays more for a crash might keep more margin in the turn "
+                  "onto a gate it has never seen. Both development sets, 25 runs per track, seed 0 "
+                  "(`docs/ablation_crash_ft/`):")
+
+CRASH_FT_TEXT = ("A higher crash penalty does not buy margin where the policy lacks it: after 10^7 to 3·10^7 env-steps the "
+                 "two sets average 64.5 %, 65.2 % and 64.5 % against the start's 66.8 %, the racing elements and Lissajous "
+                 "figures about where they were. Stopped at 3.25·10^7 env-steps; not adopted, no test-set evaluation.")
+
+
+def crash_penalty() -> list[str]:
+    return continuation("Three times the crash penalty", CRASH_FT_INTRO, CRASH_FT_TEXT, START_5E8, "ablation_crash_ft",
+                        "crash -12")
+
+
+def far_side() -> list[str]:
+    """Development-set success of the committed generalist by gates entered from the far side, beside the
+    same on its own training mix (docs/far_side/, written by scripts/far_side.py)."""
+    d = ROOT / "docs" / "far_side"
+    dev_path, own_path = d / "generalist_state_dev.json", d / "generalist_state_own.json"
+    if not (dev_path.is_file() and own_path.is_file()):
+        return []
+    dev, own = json.loads(dev_path.read_text()), json.loads(own_path.read_text())
+    lines = ["", "### Gates entered from the far side", "",
+             "A gate is entered from its far side when it faces away from the way to it from the gate before "
+             "(`tracks.geometry.far_side_entries`; docs/tracks.md, \"Turnarounds\"). The committed generalist's "
+             "success on the 72 generated tracks of both development sets (its 5·10^8 evaluations above), and on 20 "
+             "fresh tracks of each kind of its own training mix (`python scripts/own_distribution.py "
+             "models/generalist_state/model.pt --count 20 --json docs/far_side/own_distribution.json "
+             "--save-tracks DIR`, 10 runs each), grouped by how many such gates a track has (`python scripts/far_side.py "
+             "--set EVAL_JSON TRACKS ...`, `docs/far_side/`):", "",
+             "| gates entered from the far side | development sets: tracks | success | own training mix: tracks | success |",
+             "|---|---|---|---|---|"]
+    for name, g in dev["groups"].items():
+        o = own["groups"][name]
+        pct = lambda x: "-" if x is None else f"{x:.1%}"  # noqa: E731
+        lines.append(f"| {name} | {g['tracks']} | {pct(g['success'])} | {o['tracks']} | {pct(o['success'])} |")
+    mix = dev["mix"]["shares"]
+    lines += ["", "On the development sets the failures gather on those tracks: "
+              f"{dev['groups']['none']['success']:.0%} success without such a gate, "
+              f"{dev['groups']['one']['success']:.0%} with one. Far-side gates are not rare in training "
+              f"(tracks with one, {dev['mix']['count']} per kind from the validation stream: "
+              + ", ".join(f"{k} {v:.0%}" for k, v in mix.items())
+              + "), and on its own mix the policy flies those as well as the rest. Three of the failing ones flown "
+              "with `agileflight eval --plot` (seed 7's fourier-05 and lissajous-06, seed 8's lissajous-05) show the "
+              "far-side gate a metre or two beside the way in, on the way back from a lobe's apex, and the drone "
+              "hitting its frame as it turns round it. The turnaround corner "
+              "(docs/tracks.md) makes that element"]
+    ta_path = d / "generalist_state_turnarounds.json"
+    if ta_path.is_file():
+        ta = json.loads(ta_path.read_text())
+        lines[-1] += (f": with every corner a turnaround ({len(ta['tracks'])} tracks, `agileflight tracks generate "
+                      "--generator elements_loops --count 20 --seed 0 --out DIR --set \"corner_weights=[0,0,0,0,0,1]\"`, "
+                      f"{ta['runs']} runs each, seed {ta['seed']}), the committed generalist flies "
+                      f"{ta['success_rate']:.1%} of the runs (S_pw {ta['s_pw']:.4f}, "
+                      f"`docs/far_side/generalist_state_turnarounds.json`)")
+    lines[-1] += "."
+    return lines
 
 
 def one_change(folder: str, label: str, config: str, title: str, intro: str, text: str) -> list[str]:

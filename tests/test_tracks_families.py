@@ -12,7 +12,8 @@ from agileflight.config import ConfigError
 
 from agileflight.tracks.families import (FAMILIES, FLYABLE, FamilyConfig, generate_family_track, make_track,
                                          out_of_family)
-from agileflight.tracks.generate import MixedGenerator, load_generator_config, make_generator
+from agileflight.tracks import geometry
+from agileflight.tracks.generate import STREAM_VAL, MixedGenerator, TrackGenerator, load_generator_config, make_generator
 from agileflight.tracks.spline import ACCEPTANCE
 from agileflight.tracks.testset import (OOF_COUNTS, TOLERANCE, TestSet, build_oof_testset, build_testset,
                                         build_validation_set, load_testset, published_tracks)
@@ -68,7 +69,7 @@ def split_s_pairs(cfg: FamilyConfig, seeds: range) -> list[tuple[float, float]]:
 def test_stack_top_drop_moves_split_s_pairs_down_and_keeps_the_lower_gate_in_the_arena():
     ceiling = CFG.bounds[5] - CFG.gate_half_height
     floor = CFG.bounds[2] + CFG.gate_half_height
-    weights = (0.0, 0.0, 1.0, 0.0, 0.0)  # every corner a split-S
+    weights = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0)  # every corner a split-S
     near = split_s_pairs(FamilyConfig(corner_weights=weights), range(30))
     low = split_s_pairs(FamilyConfig(corner_weights=weights, stack_top_drop=(0.0, 2.0)), range(30))
     assert len(near) >= 20 and len(low) >= 20
@@ -86,7 +87,7 @@ def test_stack_top_drop_moves_split_s_pairs_down_and_keeps_the_lower_gate_in_the
 def test_mixed_generator_overrides_change_only_the_kind_they_name():
     base = MixedGenerator({"spline": 0.5, "elements": 0.5})
     wide = MixedGenerator({"spline": 0.5, "elements": 0.5},
-                          overrides={"elements": ["stack_top_drop=[0.0, 2.0]", "corner_weights=[0, 0, 1, 0, 0]"]})
+                          overrides={"elements": ["stack_top_drop=[0.0, 2.0]", "corner_weights=[0, 0, 1, 0, 0, 0]"]})
     assert wide.generators["elements"].cfg.stack_top_drop == (0.0, 2.0)
     assert base.generators["elements"].cfg.stack_top_drop == (0.0, 0.5)
     seeds = range(40)
@@ -144,6 +145,24 @@ def test_elements_loops_turn_back_beyond_a_gate_to_one_beside_it_passed_the_othe
     assert loops >= 20
     for kind in ("elements", "elements_wide"):
         assert "loop" not in {k for s in range(30) for k in make_generator(kind)(s).meta["elements"]}
+
+
+def test_turnarounds_put_a_gate_beside_the_way_in_facing_back_entered_from_its_far_side():
+    cfg = load_generator_config("elements_loops", overrides=["corner_weights=[0, 0, 0, 0, 0, 1]"])
+    gen = TrackGenerator("elements_loops", cfg, STREAM_VAL, prefix="turnaround", salt=(0,))
+    turnarounds = far = 0
+    for seed in range(20):
+        t = gen(seed)
+        assert all(r.ok for r in check_track(t, cfg.check_config(), only=FLYABLE))
+        flags = geometry.far_side_entries(t.positions, t.yaws)
+        for i in t.meta.get("turnarounds", []):
+            turnarounds += 1
+            far += bool(flags[i - 1])  # the pair from the gate before onto it
+    assert turnarounds >= 40
+    assert far >= 0.9 * turnarounds
+    # weight 0 in every section: the committed kinds never make one
+    for kind in ("elements", "elements_wide", "elements_loops"):
+        assert not any(make_generator(kind)(s).meta.get("turnarounds") for s in range(30))
 
 
 def test_element_and_corner_weights_are_checked_by_name():

@@ -248,3 +248,17 @@ def test_turn_backs_flags_a_hairpin_and_a_gate_entered_from_its_far_side():
     # gate 2 of the square turned round: it must be entered from its far side
     flags = geometry.turn_backs(sq, np.array([0.0, np.pi / 2, 0.0, -np.pi / 2]))
     assert flags.tolist() == [False, True, True, False]
+
+
+def test_far_side_entries_flag_only_a_gate_that_faces_away_from_the_way_to_it():
+    sq = np.array([[5, 0, 2], [10, 5, 2], [5, 10, 2], [0, 5, 2]], float)
+    assert not geometry.far_side_entries(sq, np.array([0.0, np.pi / 2, np.pi, -np.pi / 2])).any()
+    # a hairpin turns back after gate 0 but enters gate 1 from its near side
+    hp = np.array([[0, 0, 2], [-1, 3, 2], [-8, 3, 2], [-7, 0, 2]], float)
+    assert not geometry.far_side_entries(hp, np.array([0.0, np.pi, np.pi, 0.0])).any()
+    # gate 2 of the square turned round: only the way onto it (pair 1, 2) enters from the far side
+    flags = geometry.far_side_entries(sq, np.array([0.0, np.pi / 2, 0.0, -np.pi / 2]))
+    assert flags.tolist() == [False, True, False, False]
+    # two gates stacked one above the other: no horizontal way, no flag
+    st = np.array([[0, 0, 1], [0, 0, 3], [5, 5, 2], [-5, 0, 2]], float)
+    assert not geometry.far_side_entries(st, np.array([0.0, 0.0, np.pi / 2, np.pi])).any()

@@ -44,7 +44,7 @@ FAMILIES = ("fourier", "lissajous", "polygon", "elements")
 FLYABLE = ["gate count", "gate spacing", "gates in padded bounds", "gate altitude", "start in bounds",
            "spline in bounds", "path clear of frames"]
 ELEMENTS = ("gate", "slalom", "s-bend", "ladder")
-CORNERS = ("none", "tight", "split-s", "hairpin", "loop")
+CORNERS = ("none", "tight", "split-s", "hairpin", "loop", "turnaround")
 
 
 @dataclass
@@ -71,13 +71,18 @@ class FamilyConfig:
     # SplitS does (upper gate 3.4 m, lower 1.42 m)
     stack_top_drop: tuple[float, float] = (0.0, 0.5)
     element_weights: tuple[float, ...] = (0.25, 0.3, 0.25, 0.2)  # of ELEMENTS, per polygon side
-    corner_weights: tuple[float, ...] = (0.35, 0.45, 0.2, 0.0, 0.0)  # of CORNERS, per polygon corner
+    corner_weights: tuple[float, ...] = (0.35, 0.45, 0.2, 0.0, 0.0, 0.0)  # of CORNERS, per polygon corner
     hairpin_width: tuple[float, float] = (2.5, 4.0)  # [m] a hairpin's second gate beside its first
     # a loop: its first gate loop_reach before the corner, the U-turn beyond it, the second
     # gate loop_width beside the first and loop_return back from the corner, passed the other way
     loop_reach: tuple[float, float] = (1.5, 4.0)   # [m]
     loop_width: tuple[float, float] = (2.0, 5.0)   # [m]
     loop_return: tuple[float, float] = (1.0, 6.0)  # [m]
+    # a turnaround: one gate turnaround_reach before the corner and turnaround_width beside the
+    # way in, facing back: the drone flies past it, turns round beyond it and comes back through
+    # it from its far side (the gate on the way back from the apex of a figure's lobe)
+    turnaround_reach: tuple[float, float] = (0.5, 3.0)  # [m]
+    turnaround_width: tuple[float, float] = (1.5, 3.0)  # [m]
     max_attempts: int = 500
     curve_samples: int = 512
 
@@ -86,7 +91,7 @@ class FamilyConfig:
                 "bounds", "expected [xmin, ymin, zmin, xmax, ymax, zmax] with min < max")
         for f in ("num_gates", "fill", "altitude_range", "corner_radius", "polygon_vertices",
                   "element_vertices", "stack_spacing", "stack_top_drop", "hairpin_width", "loop_reach", "loop_width",
-                  "loop_return"):
+                  "loop_return", "turnaround_reach", "turnaround_width"):
             lo, hi = getattr(self, f)
             require(0 <= lo <= hi, f, f"expected 0 <= min <= max, got {getattr(self, f)}")
         require(self.num_gates[0] >= 3, "num_gates", "at least 3 gates")
@@ -328,12 +333,15 @@ def _corner_gates(kind: str, prev: np.ndarray, p: np.ndarray, nxt: np.ndarray, r
         top = np.array([p[0], p[1], hi_z])
         bottom = np.array([p[0], p[1], lo_z])
         return [top, bottom], [h_in, h_out]
-    if kind in ("hairpin", "loop"):
-        # two consecutive gates passed in opposite directions, a U-turn between them to the
-        # polygon's inside: u along the way in, `inside` across it
+    if kind in ("hairpin", "loop", "turnaround"):
+        # gates passed against the way in, a U-turn to the polygon's inside: u along the way
+        # in, `inside` across it
         turn = (h_out - h_in + math.pi) % (2 * math.pi) - math.pi
         u = np.array([math.cos(h_in), math.sin(h_in), 0.0])
         inside = (1.0 if turn >= 0 else -1.0) * np.array([-u[1], u[0], 0.0])
+        if kind == "turnaround":  # one gate beside the way in, facing back, no gate at the apex
+            gate = p - rng.uniform(*cfg.turnaround_reach) * u + rng.uniform(*cfg.turnaround_width) * inside
+            return [gate], [h_in + math.pi + rng.uniform(-0.5, 0.5)]
         if kind == "hairpin":  # a gate at the apex, then one beside it: a U-turn of a few metres
             back = p + rng.uniform(*cfg.hairpin_width) * inside - rng.uniform(0.0, 1.5) * u
             return [p.copy(), back], [h_in, h_in + math.pi + rng.uniform(-0.25, 0.25)]
@@ -349,14 +357,15 @@ def elements_track(cfg: FamilyConfig, rng: np.random.Generator, name: str) -> Tr
     """A random polygon whose sides carry racing elements and whose corners may be tight
     corners (a gate at the apex), a split-S (two stacked gates, the lower passed the
     other way after a dive), a hairpin (two gates side by side, passed in opposite
-    directions) or a loop (the same with the U-turn beyond the first gate). At least one
+    directions), a loop (the same with the U-turn beyond the first gate) or a turnaround
+    (one gate beside the way in, facing back, entered from its far side). At least one
     element or corner is not a plain gate."""
     n = int(rng.integers(cfg.element_vertices[0], cfg.element_vertices[1] + 1))
     verts = _arena_polygon(cfg, rng, n)
     side_p = np.asarray(cfg.element_weights, dtype=float) / sum(cfg.element_weights)
     corner_p = np.asarray(cfg.corner_weights, dtype=float) / sum(cfg.corner_weights)
     pos, yaw, kinds = [], [], []
-    pairs: dict[str, list[int]] = {"hairpin": [], "loop": []}  # index of each pair's first gate
+    pairs: dict[str, list[int]] = {"hairpin": [], "loop": [], "turnaround": []}  # index of each one's first gate
     for i in range(n):
         side = ELEMENTS[int(rng.choice(len(ELEMENTS), p=side_p))]
         p, y = _side_gates(side, verts[i], verts[(i + 1) % n], rng, cfg)

@@ -125,13 +125,26 @@ def resample_closed(points: np.ndarray, count: int) -> np.ndarray:
     return np.stack([np.interp(target, s, loop[:, k]) for k in range(3)], axis=1)
 
 
+def _pair_directions(positions: np.ndarray, yaws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit horizontal ways from each gate to the next [G, 2] and pass directions [G, 2]."""
+    pos = np.asarray(positions, dtype=float)
+    d = np.roll(pos, -1, axis=0)[:, :2] - pos[:, :2]
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)  # a stacked pair: zero, no flag
+    return d, yaw_direction(np.asarray(yaws, dtype=float))[..., :2]
+
+
+def far_side_entries(positions: np.ndarray, yaws: np.ndarray) -> np.ndarray:
+    """[G] bool per consecutive gate pair (i, i+1) of a closed track: gate i+1 faces away from
+    the way from gate i (more than 90 deg off it, horizontally), so the drone arrives on its
+    far side and has to fly round its frame to come back through it."""
+    d, n = _pair_directions(positions, yaws)
+    return (d * np.roll(n, -1, axis=0)).sum(1) < 0
+
+
 def turn_backs(positions: np.ndarray, yaws: np.ndarray) -> np.ndarray:
     """[G] bool per consecutive gate pair (i, i+1) of a closed track: the way from gate i to
     gate i+1 (horizontal) is more than 90 deg off gate i's pass direction or off gate i+1's,
     so the drone cannot fly straight on from one to the next: the next gate lies behind or
     beside the last (a hairpin, a loop) or must be entered from the far side of the line."""
-    pos = np.asarray(positions, dtype=float)
-    d = np.roll(pos, -1, axis=0)[:, :2] - pos[:, :2]
-    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
-    n = yaw_direction(np.asarray(yaws, dtype=float))[..., :2]
-    return ((d * n).sum(1) < 0) | ((d * np.roll(n, -1, axis=0)).sum(1) < 0)
+    d, n = _pair_directions(positions, yaws)
+    return ((d * n).sum(1) < 0) | far_side_entries(positions, yaws)

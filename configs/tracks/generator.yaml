@@ -91,7 +91,7 @@ elements_wide:                    # the racing elements with more tight corners 
   element_vertices: [3, 5]
   stack_spacing: [2.0, 2.5]
   element_weights: [0.25, 0.3, 0.25, 0.2]   # gate, slalom, s-bend, ladder
-  corner_weights: [0.15, 0.35, 0.15, 0.35, 0.0]  # none, tight, split-s, hairpin, loop
+  corner_weights: [0.15, 0.35, 0.15, 0.35, 0.0, 0.0]  # none, tight, split-s, hairpin, loop, turnaround
   hairpin_width: [2.5, 4.0]       # [m] the second gate of a hairpin beside the first
   max_attempts: 500
 
@@ -107,9 +107,11 @@ elements_loops:                   # elements_wide with loops as well (training m
   element_vertices: [3, 5]
   stack_spacing: [2.0, 2.5]
   element_weights: [0.5, 0.2, 0.2, 0.1]     # gate, slalom, s-bend, ladder
-  corner_weights: [0.05, 0.15, 0.1, 0.15, 0.55]  # none, tight, split-s, hairpin, loop
+  corner_weights: [0.05, 0.15, 0.1, 0.15, 0.55, 0.0]  # none, tight, split-s, hairpin, loop, turnaround
   hairpin_width: [2.5, 4.0]       # [m] the second gate of a hairpin beside the first
   loop_reach: [1.5, 4.0]          # [m] a loop's first gate before the corner
   loop_width: [2.0, 5.0]          # [m] its second gate beside the first
   loop_return: [1.0, 6.0]         # [m] and this far back from the corner
+  turnaround_reach: [0.5, 3.0]    # [m] a turnaround's gate before the corner (weight 0 here)
+  turnaround_width: [1.5, 3.0]    # [m] and beside the way in, facing back
   max_attempts: 500
