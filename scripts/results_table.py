@@ -501,7 +501,7 @@ def plus_runs() -> list[str]:
     if replay:
         lines += ["", "### Failed-track replay", "", REPLAY_INTRO, "", *replay, "", REPLAY_TEXT]
     return (lines + domain_randomization() + wider_networks() + opening_reward() + replay_from_the_end()
-            + crash_penalty() + far_side())
+            + crash_penalty() + far_side() + turnaround_ft() + from_scratch())
 
 
 DR_INTRO = ("`generalist_state_dr.yaml` continues the 7·10^7 snapshot (`models/generalist_state/step_0070M.pt`) for 5·10^7 "
@@ -676,6 +676,80 @@ def far_side() -> list[str]:
                       f"`docs/far_side/generalist_state_turnarounds.json`)")
     lines[-1] += "."
     return lines
+
+
+TURNAROUND_FT_INTRO = ("`generalist_state_turnaround_ft.yaml` trains the committed 5·10^8 generalist on with turnarounds in "
+                       "its hairpin and loop kinds (`corner_weights`: 15 % of the corners of `elements_wide`, 25 % of "
+                       "`elements_loops`), continuing the run's full state as above. Both development sets, 25 runs per "
+                       "track, seed 0, and the 20 all-turnaround tracks above, 10 runs each (`docs/ablation_turnaround_ft/`):")
+
+
+def turnaround_ft() -> list[str]:
+    docs = ROOT / "docs" / "ablation_turnaround_ft"
+    lines = continuation("Turnarounds from 5·10^8", TURNAROUND_FT_INTRO, "", START_5E8, "ablation_turnaround_ft",
+                         "with turnarounds")
+    if not lines:
+        return []
+    start = json.loads((ROOT / "docs" / "far_side" / "generalist_state_turnarounds.json").read_text())
+    flown = [(m, json.loads(p.read_text())) for m, p in snapshots(docs, "turnarounds")]
+    lines[-1] = ("The continuation hardly learns the element: on the all-turnaround tracks "
+                 + ", ".join(f"{r['success_rate']:.1%} after {steps_label(m)}" for m, r in flown)
+                 + f" env-steps against the start's {start['success_rate']:.1%}, and the development sets stay where they "
+                 "were. At the end of its run the policy's action std is 0.014 and its learning rate 6-9·10^-5: it "
+                 "changes slowly whatever it is shown. Stopped at 3.05·10^7 env-steps; not adopted, no test-set "
+                 "evaluation.")
+    return lines
+
+
+def from_scratch() -> list[str]:
+    """One change against the three together, from scratch: both development sets per snapshot
+    (docs/<folder>/eval_step_<N>M_dev{7,8}.json), the three together's 5·10^7 snapshot first (seed 7 only:
+    its seed-8 evaluation was not made and the checkpoint is gone)."""
+    rows = [("the three together: `generalist_state_body_broad_plus.yaml` at 5·10^7", PLUS / "eval_final_dev7.json",
+             None), ("the same at 5·10^8 (`models/generalist_state/`)", *START_5E8[1:])]
+    for folder, label in (("ablation_body_broad_plus_wide", "256 × 256"),
+                          ("ablation_body_broad_plus_turnaround", "turnarounds")):
+        docs = ROOT / "docs" / folder
+        rows += [(f"{label} at {steps_label(m)}", path, docs / f"eval_step_{m:04d}M_dev8.json")
+                 for m, path in snapshots(docs, "dev7")]
+    lines = ["| checkpoint | seed 7 success | seed 7 S_pw | seed 8 success | seed 8 S_pw | mean success |",
+             "|---|---|---|---|---|---|"]
+    for label, a, b in rows:
+        ra = json.loads(a.read_text())
+        rb = json.loads(b.read_text()) if b is not None and b.is_file() else None
+        lines.append(f"| {label} | {ra['success_rate']:.1%} | {ra['s_pw']:.4f} | "
+                     + (f"{rb['success_rate']:.1%} | {rb['s_pw']:.4f} | {(ra['success_rate'] + rb['success_rate']) / 2:.1%} |"
+                        if rb else "- | - | - |"))
+    if len(lines) < 4:
+        return []
+    return ["", "### Wider networks and turnarounds from the start", "", FROM_SCRATCH_INTRO, "", *lines, "",
+            FROM_SCRATCH_TEXT]
+
+
+FROM_SCRATCH_INTRO = ("Two runs from scratch, each one change against `generalist_state_body_broad_plus.yaml` at its seed "
+                      "and budget: 256 × 256 hidden units in actor and critic "
+                      "(`generalist_state_body_broad_plus_wide.yaml`) and turnarounds in the hairpin and loop kinds as "
+                      "above (`generalist_state_body_broad_plus_turnaround.yaml`). Both development sets, 25 runs per "
+                      "track, seed 0:")
+
+FROM_SCRATCH_TEXT = (
+    "The wider networks fly more of the development sets than any checkpoint before them: at 5·10^7 and 6·10^7 "
+    "env-steps the 256 × 256 run averages 69.4 % and 72.4 % on the two, above every snapshot of the 5·10^8 run at "
+    "128 × 128 flown on both (65.5-69.2 %, the most at 1.9·10^8), and at 5·10^7 on seed 7 75.9 % against 74.7 %. On the "
+    "tracks with a gate entered from its far side the 6·10^7 snapshot flies 53.9 % of the runs against the committed "
+    "model's 38.1 % (87.7 % and 87.8 % on the rest; `docs/far_side/wide_0060M_dev.json`). At 7·10^7 and 8·10^7 it falls back to 66.5 % and 68.0 %: "
+    "successive snapshots move by several points, as the 128 × 128 run's do. On the test sets (25 runs per track, seed 0, "
+    "`docs/ablation_body_broad_plus_wide/eval_step_0060M_testset*.json`) the 6·10^7 snapshot, the development pick, "
+    "flies 93.6 % in family (S_pw 0.2630, all 40 tracks) and 68.4 % out of family (S_pw 0.1724, 28 of 40; published 47 %, "
+    "elements 72 %, Fourier 88 %, Lissajous 38 %, polygon 85 %) against the committed model's 97.2 % and 70.4 %, with laps "
+    "as fast on the core tracks (SplitS 6.24 s, Figure8 4.36 s, BigS 5.62 s, Kidney 3.60 s against 6.18, 4.38, 5.58 and "
+    "3.76 s) after an eighth of its env-steps: not better yet, and the candidate to train on to 5·10^8 (`agileflight train "
+    "configs/experiments/generalist_state_body_broad_plus_wide.yaml threads=1 snapshot_every=10000000 "
+    "total_env_steps=500000000 --resume`; at about 10^4 env-steps/s on one thread, some 12 hours). Turnarounds from "
+    "the start teach the element (44.5 % of the all-turnaround tracks at 5·10^7, against 17.5 % for the committed "
+    "model) but not the figures' far-side gates (42.9 % on the development tracks with one, `docs/far_side/turnaround_0050M_dev.json`) and cost the rest: "
+    "63.7 % on seed 7 against the three together's 74.7 % at the same budget, the racing elements 57 % and 33 % on the "
+    "two sets. Not adopted.")
 
 
 def one_change(folder: str, label: str, config: str, title: str, intro: str, text: str) -> list[str]:

@@ -12,3 +12,6 @@ total_env_steps: 600000000
 env:
   reward:
     crash: -12.0
+# Result (docs/results.md, "Three times the crash penalty"; both development sets, 25 runs per
+# track, seed 0): a mean of 64.5 %, 65.2 % and 64.5 % after 1e7, 2e7 and 3e7 env-steps against the
+# start's 66.8 %; stopped at 3.25e7, not adopted.

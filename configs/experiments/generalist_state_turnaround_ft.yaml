@@ -18,3 +18,6 @@ tasks:
     # none, tight, split-s, hairpin, loop, turnaround
     elements_wide: {stack_top_drop: [0.0, 2.0], corner_weights: [0.15, 0.3, 0.15, 0.25, 0.0, 0.15]}
     elements_loops: {stack_top_drop: [0.0, 2.0], corner_weights: [0.05, 0.15, 0.1, 0.15, 0.3, 0.25]}
+# Result (docs/results.md, "Turnarounds from 5·10^8"): both development sets a mean of 63.9 %,
+# 64.9 % and 64.8 % after 1e7, 2e7 and 3e7 env-steps against the start's 66.8 %; the all-turnaround
+# tracks 26.0 %, 26.0 % and 19.5 % against 17.5 %. Stopped at 3.05e7, not adopted.
