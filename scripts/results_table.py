@@ -737,7 +737,7 @@ FROM_SCRATCH_TEXT = (
     "env-steps the 256 × 256 run averages 69.4 % and 72.4 % on the two, above every snapshot of the 5·10^8 run at "
     "128 × 128 flown on both (65.5-69.2 %, the most at 1.9·10^8), and at 5·10^7 on seed 7 75.9 % against 74.7 %. On the "
     "tracks with a gate entered from its far side the 6·10^7 snapshot flies 53.9 % of the runs against the committed "
-    "model's 38.1 % (87.7 % and 87.8 % on the rest; `docs/far_side/wide_0060M_dev.json`). At 7·10^7 and 8·10^7 it falls back to 66.5 % and 68.0 %: "
+    "model's 38.1 % (87.7 % and 87.8 % on the rest; `docs/far_side/wide_0060M_dev.json`). At 7·10^7, 8·10^7 and 9·10^7 it falls back to 66.5 %, 68.0 % and 68.0 %: "
     "successive snapshots move by several points, as the 128 × 128 run's do. On the test sets (25 runs per track, seed 0, "
     "`docs/ablation_body_broad_plus_wide/eval_step_0060M_testset*.json`) the 6·10^7 snapshot, the development pick, "
     "flies 93.6 % in family (S_pw 0.2630, all 40 tracks) and 68.4 % out of family (S_pw 0.1724, 28 of 40; published 47 %, "

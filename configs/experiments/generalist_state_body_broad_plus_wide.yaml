@@ -9,7 +9,7 @@
 # Trained on past 5e7 toward 5e8: the same command with total_env_steps=500000000 --resume.
 # Result (docs/results.md, "Wider networks and turnarounds from the start"; both development sets,
 # 25 runs per track, seed 0): 69.4 % at 5e7, 72.4 % at 6e7 (the most of any checkpoint so far),
-# 66.5 % and 68.0 % at 7e7 and 8e7; the 6e7 snapshot on the test sets: in-family 93.6 % (S_pw 0.2630), out-of-family
+# 66.5 %, 68.0 % and 68.0 % at 7e7, 8e7 and 9e7; the 6e7 snapshot on the test sets: in-family 93.6 % (S_pw 0.2630), out-of-family
 # 68.4 % (S_pw 0.1724), against the committed 5e8 generalist's 97.2 % and 70.4 %.
 extends: generalist_state_body_broad_plus.yaml
 run: generalist_state_body_broad_plus_wide
