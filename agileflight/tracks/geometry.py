@@ -133,12 +133,16 @@ def _pair_directions(positions: np.ndarray, yaws: np.ndarray) -> tuple[np.ndarra
     return d, yaw_direction(np.asarray(yaws, dtype=float))[..., :2]
 
 
+def _facing_away(d: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """[G] bool: gate i+1's pass direction more than 90 deg off the way d[i] onto it."""
+    return (d * np.roll(n, -1, axis=0)).sum(1) < 0
+
+
 def far_side_entries(positions: np.ndarray, yaws: np.ndarray) -> np.ndarray:
     """[G] bool per consecutive gate pair (i, i+1) of a closed track: gate i+1 faces away from
     the way from gate i (more than 90 deg off it, horizontally), so the drone arrives on its
     far side and has to fly round its frame to come back through it."""
-    d, n = _pair_directions(positions, yaws)
-    return (d * np.roll(n, -1, axis=0)).sum(1) < 0
+    return _facing_away(*_pair_directions(positions, yaws))
 
 
 def turn_backs(positions: np.ndarray, yaws: np.ndarray) -> np.ndarray:
@@ -147,4 +151,4 @@ def turn_backs(positions: np.ndarray, yaws: np.ndarray) -> np.ndarray:
     so the drone cannot fly straight on from one to the next: the next gate lies behind or
     beside the last (a hairpin, a loop) or must be entered from the far side of the line."""
     d, n = _pair_directions(positions, yaws)
-    return ((d * n).sum(1) < 0) | far_side_entries(positions, yaws)
+    return ((d * n).sum(1) < 0) | _facing_away(d, n)
