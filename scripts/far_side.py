@@ -48,14 +48,13 @@ def by_far_side(sets: list[tuple[str, str]]) -> dict:
 def mix_shares(config: str, count: int) -> dict:
     """{kind: share of `count` validation-stream tracks with a far-side entry} of a config's mix."""
     from agileflight.config import load
-    from agileflight.tracks.generate import STREAM_VAL, TrackGenerator, load_generator_config
+    from agileflight.tracks.generate import STREAM_VAL, TrackGenerator, load_generator_config, override_items
     from agileflight.training.config import TrainConfig
 
     tasks = load(TrainConfig, config).tasks
-    shares = {}
+    overrides, shares = override_items(tasks.generator_overrides), {}
     for kind in tasks.mix:
-        overrides = [f"{k}={json.dumps(v)}" for k, v in tasks.generator_overrides.get(kind, {}).items()]
-        gen = TrackGenerator(kind, load_generator_config(kind, tasks.generator_config or None, overrides),
+        gen = TrackGenerator(kind, load_generator_config(kind, tasks.generator_config or None, overrides.get(kind)),
                              STREAM_VAL, prefix="far-side", salt=(0,))
         flags = [bool(far_side_entries(t.positions, t.yaws).any()) for t in (gen(i) for i in range(count))]
         shares[kind] = float(np.mean(flags))

@@ -24,7 +24,7 @@ import torch
 from agileflight.eval.evaluate import evaluate, load_policy
 from agileflight.eval.metrics import overall
 from agileflight.rl.checkpoint import load_checkpoint
-from agileflight.tracks.generate import make_generator
+from agileflight.tracks.generate import make_generator, override_items
 from agileflight.tracks.io import save_track
 from agileflight.tracks.testset import TestSet, build_oof_testset, build_testset
 
@@ -40,8 +40,7 @@ def kinds_of(tasks: dict) -> dict[str, float]:
 
 def own_tracks(tasks: dict, count: int, seed: int) -> dict[str, list]:
     """`count` tracks of each kind, seeds seed..seed+count-1 of the training stream, never a test track."""
-    overrides = {kind: [f"{k}={json.dumps(v)}" for k, v in fields.items()]
-                 for kind, fields in (tasks.get("generator_overrides") or {}).items()}
+    overrides = override_items(tasks.get("generator_overrides"))
     test_seed = int(tasks.get("testset_seed", 0))
     test = TestSet(build_testset(test_seed) + build_oof_testset(test_seed), test_seed)
     out = {}

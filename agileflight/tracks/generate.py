@@ -7,6 +7,8 @@ stream reproduces a track of the other.
 """
 from __future__ import annotations
 
+import json
+
 from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -134,6 +136,13 @@ class MixedGenerator:
         for g in self.generators.values():
             total.update(g.stats)
         return total
+
+
+def override_items(generator_overrides: dict | None) -> dict[str, list[str]]:
+    """A run's `tasks.generator_overrides` ({kind: {field: value}}) as the `key=value` items
+    load_generator_config takes, per kind (JSON is YAML: lists and numbers read back)."""
+    return {kind: [f"{k}={json.dumps(v)}" for k, v in fields.items()]
+            for kind, fields in (generator_overrides or {}).items()}
 
 
 def make_generator(kind: str, cfg_path: str | Path | None = None, exclude: "TestSet | None" = None,

@@ -1,7 +1,6 @@
 """The task set a training config asks for."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from agileflight.training.config import DistillConfig, TrainConfig
@@ -28,14 +27,13 @@ def make_taskset(cfg: TrainConfig | DistillConfig, log_path: Path | None):
                                           cfg.num_envs * cfg.rollout_steps, log_path=log_path)
     if t.tracks:
         return TaskSet.fixed(resolve_tracks(t.tracks), num_slots=cfg.num_envs, log_path=log_path)
-    from agileflight.tracks.generate import make_generator, make_mixed_generator
+    from agileflight.tracks.generate import make_generator, make_mixed_generator, override_items
     from agileflight.tracks.testset import TestSet, build_oof_testset, build_testset
 
     # neither test set is ever drawn for training
     test = TestSet(build_testset(t.testset_seed) + build_oof_testset(t.testset_seed), t.testset_seed)
     cfg_path = t.generator_config or None
-    overrides = {kind: [f"{k}={json.dumps(v)}" for k, v in fields.items()]
-                 for kind, fields in t.generator_overrides.items()}  # JSON is YAML: lists and numbers read back
+    overrides = override_items(t.generator_overrides)
     gen = (make_mixed_generator(t.mix, cfg_path, exclude=test, overrides=overrides) if t.generator == "mix"
            else make_generator(t.generator, cfg_path, exclude=test, overrides=overrides.get(t.generator)))
     pool = TrackPool(gen, size=t.pool_size, seed_start=t.seed)
