@@ -521,15 +521,21 @@ DR_TEXT = ("Randomized dynamics neither lift nor lower the development sets: the
 
 def two_dev_table(rows) -> list[str]:
     """Checkpoints on the development sets of seeds 7 and 8: success and S_pw on each, the mean success.
-    rows: (label, dev7 JSON, dev8 JSON); rows with a JSON missing are left out."""
+    rows: (label, dev7 JSON, dev8 JSON or None where seed 8 was never flown: dashes); rows with a JSON
+    missing are left out."""
     lines = ["| checkpoint | seed 7 success | seed 7 S_pw | seed 8 success | seed 8 S_pw | mean success |",
              "|---|---|---|---|---|---|"]
     for label, a, b in rows:
-        if not (a.is_file() and b.is_file()):
+        if not (a.is_file() and (b is None or b.is_file())):
             continue
-        ra, rb = json.loads(a.read_text()), json.loads(b.read_text())
-        lines.append(f"| {label} | {ra['success_rate']:.1%} | {ra['s_pw']:.4f} | {rb['success_rate']:.1%} | "
-                     f"{rb['s_pw']:.4f} | {(ra['success_rate'] + rb['success_rate']) / 2:.1%} |")
+        ra = json.loads(a.read_text())
+        cells = f"| {label} | {ra['success_rate']:.1%} | {ra['s_pw']:.4f} | "
+        if b is None:
+            lines.append(cells + "- | - | - |")
+            continue
+        rb = json.loads(b.read_text())
+        lines.append(cells + f"{rb['success_rate']:.1%} | {rb['s_pw']:.4f} | "
+                     f"{(ra['success_rate'] + rb['success_rate']) / 2:.1%} |")
     return lines if len(lines) > 2 else []
 
 
@@ -665,17 +671,19 @@ def far_side() -> list[str]:
               "with `agileflight eval --plot` (seed 7's fourier-05 and lissajous-06, seed 8's lissajous-05) show the "
               "far-side gate a metre or two beside the way in, on the way back from a lobe's apex, and the drone "
               "hitting its frame as it turns round it. The turnaround corner "
-              "(docs/tracks.md) makes that element"]
-    ta_path = d / "generalist_state_turnarounds.json"
-    if ta_path.is_file():
-        ta = json.loads(ta_path.read_text())
-        lines[-1] += (f": with every corner a turnaround ({len(ta['tracks'])} tracks, `agileflight tracks generate "
-                      "--generator elements_loops --count 20 --seed 0 --out DIR --set \"corner_weights=[0,0,0,0,0,1]\"`, "
-                      f"{ta['runs']} runs each, seed {ta['seed']}), the committed generalist flies "
-                      f"{ta['success_rate']:.1%} of the runs (S_pw {ta['s_pw']:.4f}, "
-                      f"`docs/far_side/generalist_state_turnarounds.json`)")
-    lines[-1] += "."
+              "(docs/tracks.md) makes that element" + turnarounds_flown(d / "generalist_state_turnarounds.json") + "."]
     return lines
+
+
+def turnarounds_flown(path: Path) -> str:
+    """How the committed generalist flies the all-turnaround tracks, as a clause ('' before they were flown)."""
+    if not path.is_file():
+        return ""
+    ta = json.loads(path.read_text())
+    return (f": with every corner a turnaround ({len(ta['tracks'])} tracks, `agileflight tracks generate "
+            "--generator elements_loops --count 20 --seed 0 --out DIR --set \"corner_weights=[0,0,0,0,0,1]\"`, "
+            f"{ta['runs']} runs each, seed {ta['seed']}), the committed generalist flies "
+            f"{ta['success_rate']:.1%} of the runs (S_pw {ta['s_pw']:.4f}, `docs/far_side/{path.name}`)")
 
 
 TURNAROUND_FT_INTRO = ("`generalist_state_turnaround_ft.yaml` trains the committed 5·10^8 generalist on with turnarounds in "
@@ -685,44 +693,37 @@ TURNAROUND_FT_INTRO = ("`generalist_state_turnaround_ft.yaml` trains the committ
 
 
 def turnaround_ft() -> list[str]:
-    docs = ROOT / "docs" / "ablation_turnaround_ft"
-    lines = continuation("Turnarounds from 5·10^8", TURNAROUND_FT_INTRO, "", START_5E8, "ablation_turnaround_ft",
-                         "with turnarounds")
-    if not lines:
+    start_path = ROOT / "docs" / "far_side" / "generalist_state_turnarounds.json"
+    if not start_path.is_file():
         return []
-    start = json.loads((ROOT / "docs" / "far_side" / "generalist_state_turnarounds.json").read_text())
-    flown = [(m, json.loads(p.read_text())) for m, p in snapshots(docs, "turnarounds")]
-    lines[-1] = ("The continuation hardly learns the element: on the all-turnaround tracks "
-                 + ", ".join(f"{r['success_rate']:.1%} after {steps_label(m)}" for m, r in flown)
-                 + f" env-steps against the start's {start['success_rate']:.1%}, and the development sets stay where they "
-                 "were. At the end of its run the policy's action std is 0.014 and its learning rate 6-9·10^-5: it "
-                 "changes slowly whatever it is shown. Stopped at 3.05·10^7 env-steps; not adopted, no test-set "
-                 "evaluation.")
-    return lines
+    start = json.loads(start_path.read_text())
+    flown = [(m, json.loads(p.read_text())) for m, p in snapshots(ROOT / "docs" / "ablation_turnaround_ft", "turnarounds")]
+    text = ("The continuation hardly learns the element: on the all-turnaround tracks "
+            + ", ".join(f"{r['success_rate']:.1%} after {steps_label(m)}" for m, r in flown)
+            + f" env-steps against the start's {start['success_rate']:.1%}, and the development sets stay where they "
+            "were. At the end of its run the policy's action std is 0.014 and its learning rate 6-9·10^-5: it "
+            "changes slowly whatever it is shown. Stopped at 3.05·10^7 env-steps; not adopted, no test-set "
+            "evaluation.")
+    return continuation("Turnarounds from 5·10^8", TURNAROUND_FT_INTRO, text, START_5E8, "ablation_turnaround_ft",
+                        "with turnarounds")
 
 
 def from_scratch() -> list[str]:
     """One change against the three together, from scratch: both development sets per snapshot
     (docs/<folder>/eval_step_<N>M_dev{7,8}.json), the three together's 5·10^7 snapshot first (seed 7 only:
     its seed-8 evaluation was not made and the checkpoint is gone)."""
-    rows = [("the three together: `generalist_state_body_broad_plus.yaml` at 5·10^7", PLUS / "eval_final_dev7.json",
-             None), ("the same at 5·10^8 (`models/generalist_state/`)", *START_5E8[1:])]
+    runs = []
     for folder, label in (("ablation_body_broad_plus_wide", "256 × 256"),
                           ("ablation_body_broad_plus_turnaround", "turnarounds")):
         docs = ROOT / "docs" / folder
-        rows += [(f"{label} at {steps_label(m)}", path, docs / f"eval_step_{m:04d}M_dev8.json")
+        runs += [(f"{label} at {steps_label(m)}", path, docs / f"eval_step_{m:04d}M_dev8.json")
                  for m, path in snapshots(docs, "dev7")]
-    lines = ["| checkpoint | seed 7 success | seed 7 S_pw | seed 8 success | seed 8 S_pw | mean success |",
-             "|---|---|---|---|---|---|"]
-    for label, a, b in rows:
-        ra = json.loads(a.read_text())
-        rb = json.loads(b.read_text()) if b is not None and b.is_file() else None
-        lines.append(f"| {label} | {ra['success_rate']:.1%} | {ra['s_pw']:.4f} | "
-                     + (f"{rb['success_rate']:.1%} | {rb['s_pw']:.4f} | {(ra['success_rate'] + rb['success_rate']) / 2:.1%} |"
-                        if rb else "- | - | - |"))
-    if len(lines) < 4:
+    if not runs:
         return []
-    return ["", "### Wider networks and turnarounds from the start", "", FROM_SCRATCH_INTRO, "", *lines, "",
+    table = two_dev_table([("the three together: `generalist_state_body_broad_plus.yaml` at 5·10^7",
+                            PLUS / "eval_final_dev7.json", None),
+                           ("the same at 5·10^8 (`models/generalist_state/`)", *START_5E8[1:]), *runs])
+    return ["", "### Wider networks and turnarounds from the start", "", FROM_SCRATCH_INTRO, "", *table, "",
             FROM_SCRATCH_TEXT]
 
 
